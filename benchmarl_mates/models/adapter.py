@@ -1,0 +1,56 @@
+"""ObservationAdapter: the trainable C_phi of MATES for flat feature observations.
+
+Shapes: ``(*batch, n_agents, d) -> (*batch, n_agents, d)``. Everything in it trains.
+"""
+from __future__ import annotations
+
+from typing import Sequence, Type
+
+import torch
+from torch import nn
+from torchrl.modules import MultiAgentMLP
+
+from benchmarl_mates.models.frozen import head_parameter_names
+
+#: ``plain`` is the paper's adapter; ``identity`` is residual, ``x + MLP(x)``, with the
+#: last layer zeroed so that C_phi is the identity (MATES policy == solo policy) at start.
+ADAPTER_INITS = ("plain", "identity")
+
+
+class ObservationAdapter(nn.Module):
+    """``Linear(d, h) -> act -> ... -> Linear(h, d)``, one set of weights shared by the agents
+    (or one per agent when ``share_params`` is False)."""
+
+    def __init__(
+        self,
+        n_features: int,
+        n_agents: int,
+        share_params: bool,
+        num_cells: Sequence[int],
+        activation_class: Type[nn.Module],
+        init: str,
+        device,
+    ):
+        super().__init__()
+        if init not in ADAPTER_INITS:
+            raise ValueError(f"adapter_init must be one of {ADAPTER_INITS}, got '{init}'")
+        self.residual = init == "identity"
+        self.mlp = MultiAgentMLP(
+            n_agent_inputs=n_features,
+            n_agent_outputs=n_features,
+            n_agents=n_agents,
+            centralised=False,
+            share_params=share_params,
+            num_cells=list(num_cells),
+            activation_class=activation_class,
+            device=device,
+        )
+        if self.residual:
+            with torch.no_grad():
+                for name, param in self.mlp.named_parameters():
+                    if name in head_parameter_names(self.mlp):
+                        param.zero_()
+
+    def forward(self, observation: torch.Tensor) -> torch.Tensor:
+        adapted = self.mlp(observation)
+        return observation + adapted if self.residual else adapted

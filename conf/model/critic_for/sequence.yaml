@@ -1,0 +1,3 @@
+# BenchMARL's default critic for the actor model=sequence.
+defaults:
+  - /model/layers/mlp@_here_

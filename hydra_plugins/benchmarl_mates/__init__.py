@@ -1,0 +1,1 @@
+"""Hydra plugin of benchmarl-mates (search path only)."""
