@@ -1,0 +1,42 @@
+"""The README command, as a user runs it: BenchMARL's own entry point, installed package."""
+import os
+import subprocess
+import sys
+
+import torch
+
+from conftest import solo_tensors
+
+
+def test_benchmarl_run_mates_ci(tmp_path, solo_cache):
+    run_dir = tmp_path / "run"
+    result = subprocess.run(
+        [
+            sys.executable, "-m", "benchmarl.run",
+            "algorithm=ippo", "model=mates", "task=vmas/navigation", "experiment=ci",
+            f"hydra.run.dir={run_dir}",
+        ],
+        cwd=tmp_path,  # not the repository: the installed package must be found
+        env={**os.environ, "BENCHMARL_MATES_CACHE": str(tmp_path / "cache")},
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "[benchmarl-mates] solo phase: ippo on the single-agent counterpart" in result.stdout
+    assert "trainable 5,029" in result.stdout
+    assert (run_dir / ".hydra" / "config.yaml").is_file()
+    assert list(run_dir.glob("*/*/scalars/eval_reward_episode_reward_mean.csv"))
+    (final,) = run_dir.glob("*/checkpoints/checkpoint_1200.pt")
+    (solo,) = (tmp_path / "cache" / "solo").glob("*/*/checkpoints/checkpoint_1200.pt")
+
+    state = torch.load(final, map_location="cpu", weights_only=False)["loss_agents"]
+    for network in ("actor", "critic"):
+        frozen = {k: v for k, v in state.items() if k.startswith(f"{network}_network_params.") and ".backbone.model." in k}
+        solo_state = solo_tensors(solo, network)
+        assert len(frozen) == 6
+        for key, value in frozen.items():
+            suffix = key.split("backbone.model.", 1)[1]
+            (solo_value,) = [v for k, v in solo_state.items() if k.endswith(suffix)]
+            is_head = network == "critic" and ".params.4." in key
+            assert torch.equal(value, solo_value) != is_head, key

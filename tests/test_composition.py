@@ -1,0 +1,76 @@
+"""model=mates carries the critic, non-MATES runs compose exactly as BenchMARL alone."""
+import shutil
+from pathlib import Path
+
+import benchmarl
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+from benchmarl_mates.algorithms.ippo import MatesIppoConfig
+from benchmarl_mates.compose import compose_config
+
+COMMAND = ["algorithm=ippo", "model=mates", "task=vmas/navigation"]
+
+
+def _job(cfg):
+    cfg = OmegaConf.to_container(cfg, resolve=False)
+    cfg.pop("hydra", None)
+    return cfg
+
+
+@pytest.fixture(scope="module")
+def benchmarl_alone(tmp_path_factory):
+    """Composes with BenchMARL's own primary config: a copy of its conf folder, which the
+    plugin does not recognise, so nothing of this package is on the search path."""
+    conf = tmp_path_factory.mktemp("plain") / "conf_copy"
+    shutil.copytree(Path(benchmarl.__file__).parent / "conf", conf)
+
+    def _compose(overrides):
+        with initialize_config_dir(version_base=None, config_dir=str(conf)):
+            return compose(config_name="config", overrides=overrides)
+
+    return _compose
+
+
+def test_exact_command_adapts_the_critic():
+    cfg = compose_config(COMMAND)
+    assert cfg.model.name == "mates_mlp" and cfg.model.train_head is False
+    assert cfg.critic_model.name == "mates_mlp", "critic stayed a plain MLP"
+    assert cfg.critic_model.train_head is True
+    assert cfg.critic_model.backbone.name == "mlp"
+    assert OmegaConf.get_type(cfg.algorithm) is MatesIppoConfig
+    assert cfg.experiment.loggers == ["csv"] and cfg.experiment.render is False
+
+
+def test_mates_nh_freezes_the_value_head():
+    cfg = compose_config(["algorithm=ippo", "model=mates_nh", "task=vmas/navigation"])
+    assert cfg.critic_model.name == "mates_mlp" and cfg.critic_model.train_head is False
+
+
+def test_explicit_critic_and_experiment_win():
+    cfg = compose_config(COMMAND + ["model@critic_model=layers/mlp", "experiment=base_experiment"])
+    assert cfg.critic_model.name == "mlp"
+    assert cfg.experiment.loggers == ["csv", "wandb"]
+
+
+def test_value_head_switch_from_the_command_line():
+    cfg = compose_config(COMMAND + ["critic_model.train_head=false"])
+    assert cfg.critic_model.train_head is False
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        ["algorithm=mappo", "task=vmas/balance"],
+        ["algorithm=ippo", "task=vmas/navigation"],
+        ["algorithm=isac", "task=vmas/navigation", "model=layers/gru"],
+        ["algorithm=mappo", "task=vmas/balance", "model=layers/deepsets", "seed=3"],
+    ],
+)
+def test_non_mates_runs_compose_as_benchmarl_alone(overrides, benchmarl_alone):
+    ours = compose_config(overrides)
+    assert _job(ours) == _job(benchmarl_alone(overrides))
+    assert OmegaConf.get_type(ours.algorithm) is OmegaConf.get_type(
+        benchmarl_alone(overrides).algorithm
+    )

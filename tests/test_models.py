@@ -1,0 +1,62 @@
+"""Adapter and frozen backbone: gradients, identity initialisation, shapes."""
+import torch
+
+from benchmarl_mates.models.mates_mlp import MatesMlp
+
+
+def _rollout(experiment, steps=4):
+    return experiment.test_env.rollout(steps, experiment.policy)
+
+
+def test_gradients_reach_the_adapters_through_the_frozen_backbone(build):
+    experiment = build()
+    loss = experiment.losses["agents"]
+    batch = _rollout(experiment)
+    actor = loss.actor_network
+    critic = loss.critic_network
+    out = actor(batch.clone())
+    value = critic(batch.clone())
+    (out["agents", "loc"].sum() + value["agents", "state_value"].sum()).backward()
+    for name, param in list(actor.named_parameters()) + list(critic.named_parameters()):
+        if param.requires_grad:
+            assert param.grad is not None and param.grad.abs().sum() > 0, name
+        else:
+            assert param.grad is None, name
+
+
+def test_identity_adapter_starts_as_the_solo_policy(build):
+    experiment = build("mates", "vmas/navigation", "model.adapter_init=identity")
+    batch = _rollout(experiment)
+    for module, key in (
+        (experiment.losses["agents"].actor_network, ("agents", "logits")),
+        (experiment.losses["agents"].critic_network, ("agents", "state_value")),
+    ):
+        mates = [m for m in module.modules() if isinstance(m, MatesMlp)]
+        assert len(mates) == 1
+        with torch.no_grad():
+            adapted = mates[0](batch.clone())[key]
+            solo = mates[0].backbone(batch.clone())[key]
+        assert torch.equal(adapted, solo)
+
+
+def test_plain_adapter_is_not_the_identity(build):
+    experiment = build()
+    batch = _rollout(experiment)
+    (mates,) = [m for m in experiment.policy.modules() if isinstance(m, MatesMlp)]
+    with torch.no_grad():
+        assert not torch.equal(mates(batch.clone())["agents", "logits"], mates.backbone(batch.clone())["agents", "logits"])
+
+
+def test_raw_observation_is_left_in_the_batch(build):
+    experiment = build()
+    batch = _rollout(experiment)
+    observation = batch["agents", "observation"].clone()
+    experiment.policy(batch)
+    assert torch.equal(batch["agents", "observation"], observation)
+    assert batch["agents", "observation"].shape[-1] == 18
+
+
+def test_adapter_learning_rate_is_a_config_option(build):
+    experiment = build("mates", "vmas/navigation", "model.lr=0.003")
+    for optimizer in experiment.optimizers["agents"].values():
+        assert [group["lr"] for group in optimizer.param_groups] == [0.003]
