@@ -8,14 +8,9 @@ import torch
 from conftest import solo_tensors
 
 
-def test_benchmarl_run_mates_ci(tmp_path, solo_cache):
-    run_dir = tmp_path / "run"
+def _benchmarl(tmp_path, *args):
     result = subprocess.run(
-        [
-            sys.executable, "-m", "benchmarl.run",
-            "algorithm=ippo", "model=mates", "task=vmas/navigation", "experiment=ci",
-            f"hydra.run.dir={run_dir}",
-        ],
+        [sys.executable, "-m", *args],
         cwd=tmp_path,  # not the repository: the installed package must be found
         env={**os.environ, "BENCHMARL_MATES_CACHE": str(tmp_path / "cache")},
         capture_output=True,
@@ -23,6 +18,15 @@ def test_benchmarl_run_mates_ci(tmp_path, solo_cache):
         timeout=600,
     )
     assert result.returncode == 0, result.stderr[-3000:]
+    return result
+
+
+def test_benchmarl_run_mates_ci(tmp_path):
+    run_dir = tmp_path / "run"
+    result = _benchmarl(
+        tmp_path, "benchmarl.run", "algorithm=ippo", "model=mates", "task=vmas/navigation",
+        "experiment=ci", f"hydra.run.dir={run_dir}",
+    )
     assert "[benchmarl-mates] solo phase: ippo on the single-agent counterpart" in result.stdout
     assert "trainable 5,029" in result.stdout
     assert (run_dir / ".hydra" / "config.yaml").is_file()
@@ -40,3 +44,8 @@ def test_benchmarl_run_mates_ci(tmp_path, solo_cache):
             (solo_value,) = [v for k, v in solo_state.items() if k.endswith(suffix)]
             is_head = network == "critic" and ".params.4." in key
             assert torch.equal(value, solo_value) != is_head, key
+
+    # BenchMARL's own evaluate entry point reloads the MATES run (solo phase reused).
+    evaluated = _benchmarl(tmp_path, "benchmarl.evaluate", str(final))
+    assert "solo phase reused" in evaluated.stdout
+    assert "solo phase:" not in evaluated.stdout

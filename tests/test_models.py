@@ -60,3 +60,21 @@ def test_adapter_learning_rate_is_a_config_option(build):
     experiment = build("mates", "vmas/navigation", "model.lr=0.003")
     for optimizer in experiment.optimizers["agents"].values():
         assert [group["lr"] for group in optimizer.param_groups] == [0.003]
+
+
+def test_solo_baseline_trains_nothing(build):
+    experiment = build("solo")
+    assert experiment.optimizers["agents"] == {}
+    assert all(not p.requires_grad for p in experiment.losses["agents"].parameters())
+
+
+def test_navigation_metrics_are_task_metrics(build):
+    from benchmarl_mates.metrics import navigation_metrics
+
+    experiment = build("solo", "vmas/navigation", "task.n_agents=1")
+    metrics = navigation_metrics(experiment, episodes=4, seed=3)
+    assert metrics.episodes == 4
+    assert 0.0 <= metrics.completion <= 1.0
+    assert metrics.collisions == 0.0  # one agent cannot collide with another
+    if metrics.completion:
+        assert 1 <= metrics.steps_to_goal <= experiment.task.config["max_steps"]

@@ -24,14 +24,16 @@ class MatesIppo(Ippo):
     def _get_parameters(self, group: str, loss: ClipPPOLoss) -> Dict[str, Iterable]:
         parameters = super()._get_parameters(group, loss)
         report_parameters(group, loss)
-        return {
-            "loss_objective": trainable_param_groups(
-                parameters["loss_objective"], model_lr(self.model_config)
-            ),
-            "loss_critic": trainable_param_groups(
-                parameters["loss_critic"], model_lr(self.critic_model_config)
-            ),
+        lrs = {
+            "loss_objective": model_lr(self.model_config),
+            "loss_critic": model_lr(self.critic_model_config),
         }
+        groups = {
+            name: trainable_param_groups(params, lrs[name])
+            for name, params in parameters.items()
+        }
+        # A loss with nothing to train (the Solo baseline) gets no optimizer.
+        return {name: group for name, group in groups.items() if group[0]["params"]}
 
 
 @dataclass

@@ -13,7 +13,9 @@ from typing import Any, Dict
 
 from omegaconf import DictConfig, OmegaConf
 
+from benchmarl.algorithms import algorithm_config_registry
 from benchmarl.environments import _task_class_registry
+from benchmarl.experiment import ExperimentConfig
 
 from benchmarl_mates.transfer.solo import default_cache_dir, SoloPhase
 
@@ -21,11 +23,19 @@ RESOLVER = "mates_solo_checkpoint"
 
 
 def task_name_of(task: DictConfig) -> str:
-    """``env/task`` of a composed task node, from its schema (works outside ``hydra.main``)."""
+    """``env/task`` of a composed task node: from its schema, or, where the schema was lost
+    (``benchmarl.evaluate`` reloads plain dicts), the one schema with exactly its fields."""
     schema = OmegaConf.get_type(task)
-    for name, config_class in _task_class_registry.items():
-        if config_class is schema:
-            return name.replace("_", "/", 1)
+    names = [n for n, c in _task_class_registry.items() if c is schema]
+    if not names:
+        fields = set(task.keys())
+        names = [
+            n
+            for n, c in _task_class_registry.items()
+            if {f.name for f in dataclasses.fields(c)} == fields
+        ]
+    if len(names) == 1:
+        return names[0].replace("_", "/", 1)
     raise ValueError(
         f"Cannot tell which task the config {OmegaConf.to_container(task)} is (it has no "
         "registered schema), so its single-agent counterpart is unknown: pass "
@@ -39,7 +49,11 @@ def _backbone(model: DictConfig) -> Dict[str, Any]:
 
 
 def solo_phase_from_hydra(root: DictConfig) -> SoloPhase:
-    experiment = OmegaConf.to_object(root.experiment)
+    # Built from plain dicts: BenchMARL's reload (benchmarl.evaluate) drops the schemas.
+    experiment = ExperimentConfig(**OmegaConf.to_container(root.experiment, resolve=True))
+    algorithm = algorithm_config_registry[root.solo.algorithm](
+        **OmegaConf.to_container(root.algorithm, resolve=True)
+    )
     overrides = OmegaConf.to_container(root.solo.experiment, resolve=True)
     unknown = set(overrides) - {f.name for f in dataclasses.fields(experiment)}
     if unknown:
@@ -47,7 +61,7 @@ def solo_phase_from_hydra(root: DictConfig) -> SoloPhase:
     return SoloPhase(
         task_name=task_name_of(root.task),
         task_config=OmegaConf.to_container(root.task, resolve=True),
-        algorithm_config=OmegaConf.to_object(root.algorithm),
+        algorithm_config=algorithm,
         actor=_backbone(root.model),
         critic=_backbone(root.critic_model),
         experiment_config=dataclasses.replace(experiment, **overrides),

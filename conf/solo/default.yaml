@@ -2,6 +2,8 @@
 # A BenchMARL checkpoint of the solo experiment (checkpoints/checkpoint_<frames>.pt);
 # by default trained once, then reused from the cache.
 checkpoint: ${mates_solo_checkpoint:}
+# The algorithm of the solo phase (BenchMARL registry name; set by mates_variant)
+algorithm: ???
 # Where solo runs are cached (key: task, algorithm, models, seed, training settings);
 # null: $BENCHMARL_MATES_CACHE, else ~/.cache/benchmarl_mates
 cache_dir: null

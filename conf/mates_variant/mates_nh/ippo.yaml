@@ -1,7 +1,10 @@
 # @package _global_
-# model=mates with algorithm=ippo: BenchMARL's IPPO, frozen tensors kept out of its
-# optimizers (MatesIppoConfig), and the solo phase.
+# This model with algorithm=ippo: BenchMARL's IPPO, frozen tensors kept out of its
+# optimizers (MatesIppoConfig), and the solo phase (plain IPPO).
 defaults:
   - /algorithm/mates_ippo_config@algorithm
-  - /solo@solo: default
+  - /solo: default
   - _self_
+
+solo:
+  algorithm: ippo

@@ -1,0 +1,88 @@
+"""Does MATES learn? MATES, MATES-NH, Classic MARL and Solo on VMAS Navigation (IPPO),
+same multi-agent frames and seed, judged by the paper's task metrics on held-out episodes.
+
+    python benchmarks/learning_navigation.py [--frames 120000] [--solo-frames 300000]
+        [--agents 8] [--lr 5e-5] [--adapter-init plain] [--minibatch-iters 10]
+
+Writes benchmarks/results/learning_navigation.{json,png}. The solo phase runs once
+(cached) and is shared by MATES, MATES-NH and Solo.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import tempfile
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from benchmarl_mates.compose import experiment_from_overrides  # noqa: E402
+from benchmarl_mates.metrics import navigation_metrics  # noqa: E402
+
+METHODS = {"Solo": "solo", "Classic MARL": "layers/mlp", "MATES": "mates", "MATES-NH": "mates_nh"}
+
+
+def overrides(model: str, args, folder: str):
+    common = [
+        "algorithm=ippo", f"model={model}", "task=vmas/navigation", "experiment=mates",
+        f"task.n_agents={args.agents}", f"experiment.max_n_frames={args.frames}",
+        f"experiment.on_policy_n_minibatch_iters={args.minibatch_iters}",
+        f"experiment.evaluation_interval={args.frames}", "experiment.checkpoint_at_end=False",
+        f"experiment.save_folder={folder}", f"seed={args.seed}",
+    ]
+    if model != "layers/mlp":
+        common += [f"+solo.experiment.max_n_frames={args.solo_frames}"]
+    if model.startswith("mates"):
+        common += [f"model.adapter_init={args.adapter_init}", f"model.lr={args.lr}"]
+    else:
+        common += [f"experiment.lr={args.lr}"]
+    return common
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--frames", type=int, default=120_000)
+    parser.add_argument("--solo-frames", type=int, default=300_000)
+    parser.add_argument("--agents", type=int, default=8)
+    parser.add_argument("--lr", type=float, default=5e-5)
+    parser.add_argument("--adapter-init", default="plain")
+    parser.add_argument("--minibatch-iters", type=int, default=10)
+    parser.add_argument("--episodes", type=int, default=30)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--methods", nargs="+", default=list(METHODS))
+    args = parser.parse_args()
+    folder = tempfile.mkdtemp(prefix="mates_learning_")
+    results = {}
+    for method in args.methods:
+        print(f"== {method}", flush=True)
+        experiment = experiment_from_overrides(overrides(METHODS[method], args, folder))
+        if method != "Solo":
+            experiment.run()
+        results[method] = navigation_metrics(experiment, episodes=args.episodes, seed=args.seed + 1000)
+        print(f"{method}: {results[method]}", flush=True)
+
+    out = Path(__file__).parent / "results"
+    out.mkdir(exist_ok=True)
+    payload = {"settings": vars(args), "results": {m: dataclasses.asdict(r) for m, r in results.items()}}
+    (out / "learning_navigation.json").write_text(json.dumps(payload, indent=1))
+    fields = ["completion", "steps_to_goal", "collisions", "reward"]
+    figure, axes = plt.subplots(1, len(fields), figsize=(4 * len(fields), 3.2))
+    for axis, field in zip(axes, fields):
+        axis.bar(list(results), [getattr(r, field) for r in results.values()], color="tab:green")
+        axis.set_title(field.replace("_", " "))
+        axis.tick_params(axis="x", rotation=30)
+    figure.suptitle(f"Navigation, {args.agents} agents, {args.frames:,} frames, IPPO, seed {args.seed}")
+    figure.tight_layout()
+    figure.savefig(out / "learning_navigation.png", dpi=110)
+    print("\n| method | completion | steps to goal | collisions | reward |\n|---|---|---|---|---|")
+    for method, r in results.items():
+        print(f"| {method} | {100 * r.completion:.0f}% | {r.steps_to_goal:.1f} | {r.collisions:.1f} | {r.reward:.2f} |")
+    print(f"written to {out}")
+
+
+if __name__ == "__main__":
+    main()
