@@ -12,6 +12,7 @@ def register() -> None:
     from benchmarl.models import model_config_registry
 
     from benchmarl_mates.algorithms.ippo import MatesIppoConfig
+    from benchmarl_mates.algorithms.isac import MatesIsacConfig
     from benchmarl_mates.models.frozen import FrozenBackboneConfig
     from benchmarl_mates.models.mates_mlp import MatesMlpConfig
     from benchmarl_mates.tasks.vmas import DiscoveryLidarTaskConfig, MatesVmasTask
@@ -25,6 +26,7 @@ def register() -> None:
 
     store = ConfigStore.instance()
     store.store(name="mates_ippo_config", group="algorithm", node=MatesIppoConfig)
+    store.store(name="mates_isac_config", group="algorithm", node=MatesIsacConfig)
     store.store(
         name="vmas_discovery_lidar_config", group="task", node=DiscoveryLidarTaskConfig
     )

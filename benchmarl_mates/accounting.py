@@ -10,7 +10,8 @@ from torch import nn
 @dataclass
 class ParameterCounts:
     """``trainable`` = parameters with ``requires_grad`` (what MATES' optimizers update);
-    ``parts`` splits everything by role: adapter, value_head, other trainable, frozen."""
+    ``parts`` splits everything by role: adapter, value_head, log_alpha, other trainable,
+    frozen."""
 
     trainable: int
     total: int
@@ -25,6 +26,8 @@ class ParameterCounts:
 def _part(name: str, requires_grad: bool) -> str:
     if not requires_grad:
         return "frozen"
+    if name.rsplit(".", 1)[-1] == "log_alpha":
+        return "log_alpha"  # SAC's entropy temperature, trained in every variant
     if ".adapter." in f".{name}":
         return "adapter"
     if ".backbone." in f".{name}":

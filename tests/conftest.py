@@ -44,7 +44,7 @@ def build(tmp_path):
 def solo_tensors(checkpoint, network):
     """``{name inside the solo network: tensor}`` of the solo checkpoint."""
     state = torch.load(checkpoint, map_location="cpu", weights_only=False)["loss_agents"]
-    prefix = f"{network}_network_params."
+    prefix = f"{network}_network_params."  # actor, critic or qvalue
     return {
         k[len(prefix):]: v
         for k, v in state.items()

@@ -3,6 +3,7 @@ import os
 import subprocess
 import sys
 
+import pytest
 import torch
 
 from conftest import solo_tensors
@@ -49,3 +50,17 @@ def test_benchmarl_run_mates_ci(tmp_path):
     evaluated = _benchmarl(tmp_path, "benchmarl.evaluate", str(final))
     assert "solo phase reused" in evaluated.stdout
     assert "solo phase:" not in evaluated.stdout
+
+
+@pytest.mark.parametrize(
+    "task,count", [("vmas/navigation", "8,189"), ("vmas/discovery_lidar", "13,220")]
+)
+def test_benchmarl_run_mates_isac_ci(tmp_path, task, count):
+    run_dir = tmp_path / "run"
+    result = _benchmarl(
+        tmp_path, "benchmarl.run", "algorithm=isac", "model=mates", f"task={task}",
+        "experiment=ci", f"hydra.run.dir={run_dir}",
+    )
+    assert "[benchmarl-mates] solo phase: isac on the single-agent counterpart" in result.stdout
+    assert f"trainable {count}" in result.stdout
+    assert list(run_dir.glob("*/checkpoints/checkpoint_1200.pt"))

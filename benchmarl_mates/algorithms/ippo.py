@@ -15,7 +15,7 @@ from benchmarl.algorithms import Ippo, IppoConfig
 from benchmarl.algorithms.common import Algorithm
 
 from benchmarl_mates.accounting import report_parameters
-from benchmarl_mates.algorithms.trainable import model_lr, trainable_param_groups
+from benchmarl_mates.algorithms.trainable import model_lr, trainable_optimizer_params
 
 
 class MatesIppo(Ippo):
@@ -28,12 +28,7 @@ class MatesIppo(Ippo):
             "loss_objective": model_lr(self.model_config),
             "loss_critic": model_lr(self.critic_model_config),
         }
-        groups = {
-            name: trainable_param_groups(params, lrs[name])
-            for name, params in parameters.items()
-        }
-        # A loss with nothing to train (the Solo baseline) gets no optimizer.
-        return {name: group for name, group in groups.items() if group[0]["params"]}
+        return trainable_optimizer_params(parameters, lrs)
 
 
 @dataclass

@@ -20,3 +20,17 @@ def trainable_param_groups(
 def model_lr(model_config) -> Optional[float]:
     """The model config's own learning rate (MATES models have one), else ``None``."""
     return getattr(model_config, "lr", None)
+
+
+def trainable_optimizer_params(
+    parameters: Dict[str, Iterable[torch.Tensor]], lrs: Dict[str, Optional[float]]
+) -> Dict[str, List[Dict]]:
+    """BenchMARL's ``{loss name: parameters}`` -> ``{loss name: [trainable param group]}``.
+
+    A loss with nothing to train (e.g. the Solo baseline's) is dropped: it gets no
+    optimizer, which BenchMARL's update loop allows."""
+    groups = {
+        name: trainable_param_groups(params, lrs.get(name))
+        for name, params in parameters.items()
+    }
+    return {name: group for name, group in groups.items() if group[0]["params"]}

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 from pathlib import Path
-from typing import Dict, Optional
+from typing import Dict, Iterable, Optional, Tuple
 
 import torch
 from torch import nn
@@ -92,23 +92,20 @@ def _match(name: str, source_keys) -> str:
 
 
 @torch.no_grad()
-def load_solo_weights(
-    module: nn.Module,
-    checkpoint: str,
-    group: str,
-    network: str,
-    slot: Optional[int] = None,
+def copy_solo_tensors(
+    named_params: Iterable[Tuple[str, torch.Tensor]],
+    source: Dict[str, torch.Tensor],
+    where: str,
 ) -> None:
-    """Copies the solo network's tensors into every parameter of ``module``.
+    """Copies ``source`` (a solo network's tensors) into ``named_params``.
 
     Every parameter must find exactly one solo tensor of the same shape (a solo tensor
     with a leading dim of 1 is broadcast to per-agent parameters), and every solo
-    tensor must be used: anything else raises :class:`SoloCheckpointError`
-    naming both sides.
+    tensor must be used: anything else raises :class:`SoloCheckpointError` naming both
+    sides (``where`` says which solo network of which checkpoint).
     """
-    source = solo_network_state(checkpoint, group, network, slot)
     used = set()
-    for name, param in module.named_parameters():
+    for name, param in named_params:
         key = _match(name, source.keys())
         value = source[key]
         if value.shape != param.shape:
@@ -116,17 +113,33 @@ def load_solo_weights(
                 value = value.expand_as(param)
             else:
                 raise SoloCheckpointError(
-                    f"Shape mismatch for the frozen {network}: backbone tensor '{name}' "
-                    f"is {tuple(param.shape)} but solo tensor '{key}' in {checkpoint} is "
-                    f"{tuple(value.shape)}. The solo experiment was trained on a different "
-                    "observation or action format (e.g. another lidar ray count): retrain "
-                    "the solo phase on this task's single-agent counterpart."
+                    f"Shape mismatch: backbone tensor '{name}' is {tuple(param.shape)} but "
+                    f"tensor '{key}' of {where} is {tuple(value.shape)}. The solo "
+                    "experiment was trained on a different observation or action format "
+                    "(e.g. another lidar ray count): retrain the solo phase on this "
+                    "task's single-agent counterpart."
                 )
         param.copy_(value)
         used.add(key)
     unused = sorted(set(source) - used)
     if unused:
         raise SoloCheckpointError(
-            f"Solo {network} tensors {unused} in {checkpoint} have no place in the "
-            "backbone: the backbone config must be the solo network's architecture."
+            f"Tensors {unused} of {where} have no place in the backbone: the backbone "
+            "config must be the solo network's architecture."
         )
+
+
+def load_solo_weights(
+    module: nn.Module,
+    checkpoint: str,
+    group: str,
+    network: str,
+    slot: Optional[int] = None,
+) -> None:
+    """Copies the solo ``network`` ("actor"/"critic") of ``checkpoint`` into every
+    parameter of ``module`` (see :func:`copy_solo_tensors`)."""
+    copy_solo_tensors(
+        module.named_parameters(),
+        solo_network_state(checkpoint, group, network, slot),
+        where=f"the solo {network} in {checkpoint}",
+    )

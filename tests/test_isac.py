@@ -1,0 +1,111 @@
+"""MATES under ISAC: the solo actor and both solo Q-networks frozen in SACLoss' Q-slots
+(online and target), one independent joint (observation, action) adapter per Q-network."""
+import pytest
+import torch
+
+from benchmarl_mates.accounting import count_parameters, experiment_parameter_counts
+from benchmarl_mates.compose import experiment_from_overrides
+from conftest import ci_overrides, solo_tensors
+
+
+def _isac(tmp_path, model, task="vmas/navigation"):
+    overrides = ci_overrides(tmp_path, model, task)
+    overrides[0] = "algorithm=isac"
+    return experiment_from_overrides(overrides)
+
+
+@pytest.fixture(scope="module", params=["mates", "mates_nh"])
+def trained(request, tmp_path_factory):
+    experiment = _isac(tmp_path_factory.mktemp(request.param), request.param)
+    assert len(experiment.replay_buffers["agents"]) == 0  # no solo transition leaks in
+    loss = experiment.losses["agents"]
+    before = {n: p.detach().clone() for n, p in loss.named_parameters()}
+    experiment.run()
+    return request.param, experiment, before
+
+
+def _solo_q(experiment):
+    return solo_tensors(experiment.model_config.checkpoint, "qvalue")
+
+
+def test_q_backbones_online_and_target_hold_the_solo_q_networks(trained):
+    variant, experiment, _ = trained
+    loss = experiment.losses["agents"]
+    solo = _solo_q(experiment)
+    assert all(v.shape[0] == 2 for v in solo.values())
+    online = loss.qvalue_network_params.flatten_keys(".")
+    target = loss.target_qvalue_network_params.flatten_keys(".")
+    frozen = [n for n, p in online.items() if "backbone.model." in n and not p.requires_grad]
+    assert len(frozen) == (6 if variant == "mates_nh" else 4)
+    for name in frozen:
+        suffix = name.split("backbone.model.", 1)[1]
+        (value,) = [v for k, v in solo.items() if k.endswith(suffix)]
+        for slot in range(2):  # solo Q-network i in slot i, online and target
+            assert torch.equal(online[name][slot], value[slot]), (name, slot)
+            assert torch.equal(target[name][slot], value[slot]), (name, slot)
+    assert not torch.equal(solo["module.0.mlp.params.0.weight"][0], solo["module.0.mlp.params.0.weight"][1])
+
+
+def test_frozen_actor_is_the_solo_actor(trained):
+    _, experiment, _ = trained
+    solo = solo_tensors(experiment.model_config.checkpoint, "actor")
+    for policy in (experiment.losses["agents"].actor_network_params.flatten_keys("."), dict(experiment.policy.named_parameters())):
+        backbone = {n: p for n, p in policy.items() if "backbone.model." in n}
+        assert len(backbone) == 6
+        for name, param in backbone.items():
+            (value,) = [v for k, v in solo.items() if k.endswith(name.split("backbone.model.", 1)[1])]
+            assert not param.requires_grad and torch.equal(param, value), name
+
+
+def test_the_two_q_adapters_differ(trained):
+    _, experiment, _ = trained
+    q = experiment.losses["agents"].qvalue_network_params.flatten_keys(".")
+    adapters = {n: p for n, p in q.items() if ".adapter." in n}
+    assert len(adapters) == 4 and all(p.shape[0] == 2 for p in adapters.values())
+    for name, param in adapters.items():
+        assert not torch.equal(param[0], param[1]), name
+
+
+def test_every_trainable_tensor_changed_and_only_those_are_optimised(trained):
+    variant, experiment, before = trained
+    loss = experiment.losses["agents"]
+    trainable = {n: p for n, p in loss.named_parameters() if p.requires_grad}
+    heads = [n for n in trainable if "backbone." in n]
+    assert len(heads) == (0 if variant == "mates_nh" else 2)
+    assert "log_alpha" in trainable
+    for name, param in trainable.items():
+        assert not torch.equal(param, before[name]), name
+    in_optimizers = {id(p) for o in experiment.optimizers["agents"].values() for g in o.param_groups for p in g["params"]}
+    assert in_optimizers == {id(p) for p in trainable.values()}
+
+
+@pytest.mark.parametrize(
+    "task,model,count",
+    [
+        ("vmas/navigation", "mates", 8_189), ("vmas/navigation", "mates_nh", 7_675),
+        ("vmas/discovery_lidar", "mates", 13_220), ("vmas/discovery_lidar", "mates_nh", 12_706),
+    ],
+)
+def test_table_i_isac_counts(tmp_path, task, model, count):
+    experiment = _isac(tmp_path, model, task)
+    counts = experiment_parameter_counts(experiment)["agents"]
+    assert counts.trainable == count
+    assert counts.parts["log_alpha"] == 1
+
+
+@pytest.mark.parametrize("task,ours", [("vmas/navigation", 214_535), ("vmas/discovery_lidar", 224_519)])
+def test_classic_isac_counts(tmp_path, task, ours):
+    experiment = _isac(tmp_path, "layers/mlp", task)
+    assert experiment_parameter_counts(experiment)["agents"].trainable == ours
+    assert count_parameters(experiment.losses["agents"]).total == ours
+
+
+def test_paper_classic_isac_count_includes_the_loss_scalars(trained):
+    # Table I's Classic ISAC column (214,538 / 224,522) is 3 above what BenchMARL builds
+    # (214,535 / 224,519): SACLoss' scalar buffers once trained (alpha_init, gamma,
+    # target_entropy), the same in every variant's loss.
+    _, experiment, _ = trained
+    scalars = {
+        n: b.numel() for n, b in experiment.losses["agents"].named_buffers() if not n.startswith("target_")
+    }
+    assert sum(scalars.values()) == 3, scalars
