@@ -78,3 +78,13 @@ def test_navigation_metrics_are_task_metrics(build):
     assert metrics.collisions == 0.0  # one agent cannot collide with another
     if metrics.completion:
         assert 1 <= metrics.steps_to_goal <= experiment.task.config["max_steps"]
+
+
+def test_truncated_episodes_are_not_completions(build):
+    from benchmarl_mates.metrics import navigation_metrics
+
+    # Five steps are too few for anyone to reach a goal: every episode is truncated.
+    experiment = build("layers/mlp", "vmas/navigation", "task.max_steps=5")
+    metrics = navigation_metrics(experiment, episodes=4, seed=3)
+    assert metrics.completion == 0.0
+    assert metrics.steps_to_goal != metrics.steps_to_goal  # nan: nothing completed
