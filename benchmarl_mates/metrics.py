@@ -46,10 +46,10 @@ def navigation_metrics(experiment: Experiment, episodes: int = 30, seed: int = 1
     max_steps = task.config["max_steps"]
     with set_exploration_type(ExplorationType.DETERMINISTIC):
         rollout = env.rollout(max_steps, experiment.policy, break_when_any_done=False)
-    # VMAS ends an episode both when every agent is on its goal and at max_steps, with
-    # the same flags; Navigation's final reward (info "final_rew" > 0) tells them apart.
+    # VMAS ends an episode when every agent is on its goal and at max_steps, with the
+    # same flags: an episode completes if it ends before its last step (one that would
+    # complete exactly on the last step is counted as not completed).
     done = rollout["next", "done"].squeeze(-1)  # (episodes, steps)
-    on_goal = rollout["next", "agents", "info", "final_rew"].squeeze(-1).amax(-1) > 0
     # Episodes that end early are reset inside the rollout: count until the first end.
     first_done = torch.where(
         done.any(-1), done.float().argmax(-1), torch.full_like(done[:, 0], max_steps, dtype=torch.long)
@@ -59,7 +59,7 @@ def navigation_metrics(experiment: Experiment, episodes: int = 30, seed: int = 1
     collision_rew = rollout["next", "agents", "info", "agent_collisions"].squeeze(-1)
     collisions = (collision_rew.sum(-1) / penalty / 2 * alive).sum(-1)
     reward = (rollout["next", "agents", "reward"].squeeze(-1).mean(-1) * alive).sum(-1)
-    completed = on_goal.gather(-1, first_done.clamp(max=done.shape[1] - 1).unsqueeze(-1)).squeeze(-1)
+    completed = first_done + 1 < max_steps
     steps = (first_done + 1).float()
     env.close()
     return NavigationMetrics(
