@@ -13,16 +13,37 @@ def register() -> None:
 
     from benchmarl_mates.algorithms.ippo import MatesIppoConfig
     from benchmarl_mates.algorithms.isac import MatesIsacConfig
+    from benchmarl_mates.models.backbones import register_resolver as register_backbones
     from benchmarl_mates.models.frozen import FrozenBackboneConfig
+    from benchmarl_mates.models.mates import MatesConfig
+    from benchmarl_mates.models.mates_cnn import MatesCnnConfig
     from benchmarl_mates.models.mates_mlp import MatesMlpConfig
+    from benchmarl_mates.models.pogema_resnet import PogemaResNetConfig
+    from benchmarl_mates.tasks.pogema.task import PogemaLifelongTaskConfig, PogemaTask
     from benchmarl_mates.tasks.vmas import DiscoveryLidarTaskConfig, MatesVmasTask
     from benchmarl_mates.transfer.hydra_solo import register_resolver
 
     model_config_registry.update(
-        {"mates_mlp": MatesMlpConfig, "frozen_backbone": FrozenBackboneConfig}
+        {
+            "mates": MatesConfig,
+            "mates_mlp": MatesMlpConfig,
+            "mates_cnn": MatesCnnConfig,
+            "frozen_backbone": FrozenBackboneConfig,
+            "pogema_resnet": PogemaResNetConfig,
+        }
     )
-    task_config_registry.update({"vmas/discovery_lidar": MatesVmasTask.DISCOVERY_LIDAR})
-    _task_class_registry.update({"vmas_discovery_lidar": DiscoveryLidarTaskConfig})
+    task_config_registry.update(
+        {
+            "vmas/discovery_lidar": MatesVmasTask.DISCOVERY_LIDAR,
+            "pogema/lifelong": PogemaTask.LIFELONG,
+        }
+    )
+    _task_class_registry.update(
+        {
+            "vmas_discovery_lidar": DiscoveryLidarTaskConfig,
+            "pogema_lifelong": PogemaLifelongTaskConfig,
+        }
+    )
 
     store = ConfigStore.instance()
     store.store(name="mates_ippo_config", group="algorithm", node=MatesIppoConfig)
@@ -30,7 +51,9 @@ def register() -> None:
     store.store(
         name="vmas_discovery_lidar_config", group="task", node=DiscoveryLidarTaskConfig
     )
+    store.store(name="pogema_lifelong_config", group="task", node=PogemaLifelongTaskConfig)
     register_resolver()
+    register_backbones()
 
 
 register()

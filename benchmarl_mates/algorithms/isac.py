@@ -30,7 +30,9 @@ from benchmarl_mates.accounting import report_parameters
 from benchmarl_mates.algorithms.trainable import model_lr, trainable_optimizer_params
 from benchmarl_mates.models.adapter import ObservationAdapter
 from benchmarl_mates.models.frozen import FrozenBackboneConfig
+from benchmarl_mates.models.mates import MatesConfig
 from benchmarl_mates.models.mates_mlp import MatesMlpConfig
+from benchmarl_mates.tasks.pogema.task import attach_task_callbacks
 from benchmarl_mates.transfer.weights import copy_solo_tensors, solo_network_state
 
 _BACKBONE = "backbone.model."
@@ -40,11 +42,15 @@ _ADAPTER = "adapter.mlp."
 class MatesIsac(Isac):
     """:class:`~benchmarl.algorithms.Isac` whose Q-slots hold the solo Q-networks."""
 
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        attach_task_callbacks(self.experiment)
+
     def _get_loss(
         self, group: str, policy_for_loss: TensorDictModule, continuous: bool
     ) -> Tuple[LossModule, bool]:
         loss, use_target = super()._get_loss(group, policy_for_loss, continuous)
-        if isinstance(self.critic_model_config, (MatesMlpConfig, FrozenBackboneConfig)):
+        if isinstance(self.critic_model_config, (MatesConfig, MatesMlpConfig, FrozenBackboneConfig)):
             self._transfer_q_networks(group, loss)
         return loss, use_target
 
@@ -58,7 +64,7 @@ class MatesIsac(Isac):
         heads = set(_head_keys(backbone)) if config.train_head else set()
         for key, param in backbone.items():
             param.requires_grad_(key in heads)
-        if isinstance(config, MatesMlpConfig):
+        if isinstance(config, (MatesConfig, MatesMlpConfig)):
             self._init_adapters(group, online, loss.num_qvalue_nets)
         # Target Q-networks start from the online ones (the solo weights).
         target = loss.target_qvalue_network_params.flatten_keys(".")

@@ -54,3 +54,28 @@ class ObservationAdapter(nn.Module):
     def forward(self, observation: torch.Tensor) -> torch.Tensor:
         adapted = self.mlp(observation)
         return observation + adapted if self.residual else adapted
+
+
+class ConvObservationAdapter(nn.Module):
+    """C_phi for image observations: ``Conv2d(c, h, 3, p1) -> ReLU -> Conv2d(h, c, 3, p1)``,
+    one set of weights shared by the agents. Shapes: ``(*batch, C, H, W)`` to the same."""
+
+    def __init__(self, n_channels: int, hidden_channels: int, init: str, device):
+        super().__init__()
+        if init not in ADAPTER_INITS:
+            raise ValueError(f"adapter_init must be one of {ADAPTER_INITS}, got '{init}'")
+        self.residual = init == "identity"
+        self.conv = nn.Sequential(
+            nn.Conv2d(n_channels, hidden_channels, 3, padding=1, device=device),
+            nn.ReLU(),
+            nn.Conv2d(hidden_channels, n_channels, 3, padding=1, device=device),
+        )
+        if self.residual:
+            with torch.no_grad():
+                self.conv[-1].weight.zero_()
+                self.conv[-1].bias.zero_()
+
+    def forward(self, observation: torch.Tensor) -> torch.Tensor:
+        image = observation.flatten(0, -4)
+        adapted = self.conv(image).view(observation.shape)
+        return observation + adapted if self.residual else adapted

@@ -22,9 +22,15 @@ def _discovery(config: Dict[str, Any]) -> Dict[str, Any]:
     return {**config, "n_agents": 1, "agents_per_target": 1}
 
 
+def _pogema(config: Dict[str, Any]) -> Dict[str, Any]:
+    # Same maps and observation format; channel 1 then shows only the agent itself.
+    return {**config, "num_agents": 1}
+
+
 COUNTERPARTS: Dict[str, Callable[[Dict[str, Any]], Dict[str, Any]]] = {
     "vmas/navigation": _navigation,
     "vmas/discovery_lidar": _discovery,
+    "pogema/lifelong": _pogema,
 }
 
 _HINTS = {

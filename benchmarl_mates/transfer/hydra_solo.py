@@ -13,10 +13,10 @@ from typing import Any, Dict
 
 from omegaconf import DictConfig, OmegaConf
 
-from benchmarl.algorithms import algorithm_config_registry
 from benchmarl.environments import _task_class_registry
 from benchmarl.experiment import ExperimentConfig
 
+from benchmarl_mates.algorithms import MATES_ALGORITHMS
 from benchmarl_mates.transfer.solo import default_cache_dir, SoloPhase
 
 RESOLVER = "mates_solo_checkpoint"
@@ -44,14 +44,16 @@ def task_name_of(task: DictConfig) -> str:
 
 
 def _backbone(model: DictConfig) -> Dict[str, Any]:
+    """The solo network of a MATES model (its backbone), or a plain model as it is."""
     node = model.backbone if "backbone" in model else model
-    return OmegaConf.to_container(node, resolve=True)
+    # a resolver (``${mates_backbone:}``) hands back a plain dict
+    return OmegaConf.to_container(node, resolve=True) if isinstance(node, DictConfig) else dict(node)
 
 
 def solo_phase_from_hydra(root: DictConfig) -> SoloPhase:
     # Built from plain dicts: BenchMARL's reload (benchmarl.evaluate) drops the schemas.
     experiment = ExperimentConfig(**OmegaConf.to_container(root.experiment, resolve=True))
-    algorithm = algorithm_config_registry[root.solo.algorithm](
+    algorithm = MATES_ALGORITHMS[root.solo.algorithm](
         **OmegaConf.to_container(root.algorithm, resolve=True)
     )
     overrides = OmegaConf.to_container(root.solo.experiment, resolve=True)

@@ -70,7 +70,8 @@ class SoloPhase:
     Args:
         task_name: the multi-agent task, "env/task" (its counterpart is derived).
         task_config: the multi-agent task's config.
-        algorithm_config: the MARL algorithm; the solo phase trains BenchMARL's plain one.
+        algorithm_config: the algorithm of the solo phase (MATES' variants train like
+            BenchMARL's when nothing is frozen; they also handle shared encoders).
         actor: model config dict of the solo actor (the backbone of the MATES actor).
         critic: model config dict of the solo critic.
         experiment_config: training settings (frames, lr, batches) for the solo phase.
@@ -150,9 +151,7 @@ class SoloPhase:
         )
         experiment = Experiment(
             task=task_config_registry[self.task_name].get_task(self.counterpart_config),
-            algorithm_config=algorithm_config_registry[
-                algorithm_name(self.algorithm_config)
-            ](**dataclasses.asdict(self.algorithm_config)),
+            algorithm_config=self.algorithm_config,
             model_config=model_config_from_dict(self.actor),
             critic_model_config=model_config_from_dict(self.critic),
             seed=self.seed,

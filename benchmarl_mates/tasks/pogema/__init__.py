@@ -1,0 +1,1 @@
+"""POGEMA lifelong pathfinding as a BenchMARL task."""

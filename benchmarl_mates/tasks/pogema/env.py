@@ -1,0 +1,206 @@
+"""A batched TorchRL environment over pogema 1.4.0 lifelong pathfinding (on_target="restart").
+
+Shapes (B = num_envs, N = num_agents, k = 2 r + 1):
+- ``("agents", "observation")``: ``(B, N, 2, k, k)`` float, Follower's observation:
+  channel 0 obstacles -1 and the cells of the shortest path to the agent's current goal
+  +1 (o_i); channel 1 the agents, the agent itself at the centre (N_i plus itself).
+- ``("agents", "action")``: ``(B, N)``, 0 idle, 1 up, 2 down, 3 left, 4 right.
+- ``("agents", "reward")``: ``(B, N, 1)``; ``("agents", "info", "goal_reached")``: ``(B, N)``.
+- ``done``/``truncated``: ``(B, 1)``, after ``episode_length`` steps.
+
+Obstacles are static: each of the ``num_maps`` maps keeps its distance maps across steps
+and episodes; agents are placed anew (fresh seed) at every reset.
+"""
+from __future__ import annotations
+
+from typing import List, Optional
+
+import numpy as np
+import torch
+from numpy.lib.stride_tricks import sliding_window_view
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+from pogema import GridConfig
+from pogema.envs import PogemaLifeLong
+from pogema.grid import Grid
+
+from benchmarl_mates.tasks.pogema.paths import NextCellMaps, path_windows
+
+REWARDS = ("path", "goal")
+
+
+class _PogemaLifeLongNoObservation(PogemaLifeLong):
+    """pogema's lifelong env minus its own per-agent observations, which this wrapper
+    replaces with Follower's (pogema would build them on every step for nothing)."""
+
+    def _obs(self):
+        return None
+
+
+class PogemaLifelongEnv(EnvBase):
+    """``num_envs`` pogema lifelong instances stepped as one batch, one group ``agents``."""
+
+    def __init__(
+        self,
+        num_envs: int,
+        num_agents: int,
+        size: int = 16,
+        density: float = 0.3,
+        map_name: Optional[str] = None,
+        num_maps: int = 4,
+        obs_radius: int = 5,
+        episode_length: int = 128,
+        collision_system: str = "soft",
+        reward: str = "path",
+        path_reward: float = 0.1,
+        seed: int = 0,
+        device="cpu",
+    ):
+        if reward not in REWARDS:
+            raise ValueError(f"reward must be one of {REWARDS}, got '{reward}'")
+        super().__init__(batch_size=torch.Size([num_envs]), device=device)
+        self.num_envs, self.num_agents, self.radius = num_envs, num_agents, obs_radius
+        self.episode_length, self.reward, self.path_reward = episode_length, reward, path_reward
+        self.collision_system = collision_system
+        self._rng = np.random.default_rng(seed)
+        self._maps = [self._make_map(size, density, map_name, seed + j) for j in range(num_maps)]
+        self._paths: List[Optional[NextCellMaps]] = [None] * num_maps
+        self._envs: List[Optional[PogemaLifeLong]] = [None] * num_envs
+        self._next = [None] * num_envs  # (N, H * W) next-cell maps of the agents' goals
+        self._steps = np.zeros(num_envs, dtype=np.int64)
+        self._make_specs()
+
+    # -- maps ---------------------------------------------------------------------
+    def _make_map(self, size, density, map_name, seed) -> np.ndarray:
+        config = dict(num_agents=self.num_agents, obs_radius=self.radius, seed=int(seed))
+        if map_name is not None:
+            config["map_name"] = map_name
+        else:
+            config.update(size=size, density=density)
+        return Grid(GridConfig(**config)).get_obstacles(ignore_borders=True)
+
+    def _grid_config(self, map_index: int, seed: int) -> GridConfig:
+        return GridConfig(
+            map=self._maps[map_index].tolist(),
+            num_agents=self.num_agents,
+            obs_radius=self.radius,
+            on_target="restart",
+            collision_system=self.collision_system,
+            max_episode_steps=self.episode_length,
+            seed=seed,
+        )
+
+    def _next_cell_maps(self, map_index: int, env: PogemaLifeLong) -> NextCellMaps:
+        if self._paths[map_index] is None:
+            r = self.radius
+            free = np.zeros(env.grid.obstacles.shape, dtype=bool)
+            free[r:-r, r:-r] = self._maps[map_index] == 0
+            self._paths[map_index] = NextCellMaps(free)
+        return self._paths[map_index]
+
+    # -- observations -------------------------------------------------------------
+    def _observe(self, i: int) -> np.ndarray:
+        env, r = self._envs[i], self.radius
+        grid = env.grid
+        pos = np.asarray(grid.positions_xy)
+        maps = self._next_cell_maps(i % len(self._maps), env)
+        self._next[i] = np.stack([maps(goal) for goal in grid.finishes_xy])
+        k = 2 * r + 1
+        rows, cols = pos[:, 0] - r, pos[:, 1] - r
+        obstacles = sliding_window_view(grid.obstacles, (k, k))[rows, cols]
+        agents = sliding_window_view(grid.positions, (k, k))[rows, cols]
+        path = path_windows(self._next[i], pos, grid.obstacles.shape[1], r)
+        return np.stack([path.astype(np.float32) - obstacles, agents], axis=1)
+
+    # -- TorchRL ------------------------------------------------------------------
+    def _make_specs(self):
+        b, n, k = self.num_envs, self.num_agents, 2 * self.radius + 1
+        self.observation_spec = Composite(
+            agents=Composite(
+                observation=Bounded(-1.0, 1.0, shape=(b, n, 2, k, k), dtype=torch.float32),
+                info=Composite(
+                    goal_reached=Categorical(2, shape=(b, n), dtype=torch.bool), shape=(b, n)
+                ),
+                shape=(b, n),
+            ),
+            shape=(b,),
+        )
+        self.action_spec = Composite(
+            agents=Composite(action=Categorical(5, shape=(b, n), dtype=torch.int64), shape=(b, n)),
+            shape=(b,),
+        )
+        self.reward_spec = Composite(
+            agents=Composite(reward=Unbounded(shape=(b, n, 1)), shape=(b, n)), shape=(b,)
+        )
+        self.done_spec = Composite(
+            done=Categorical(2, shape=(b, 1), dtype=torch.bool),
+            terminated=Categorical(2, shape=(b, 1), dtype=torch.bool),
+            truncated=Categorical(2, shape=(b, 1), dtype=torch.bool),
+            shape=(b,),
+        )
+
+    def _set_seed(self, seed: Optional[int]):
+        self._rng = np.random.default_rng(seed)
+
+    def _reset(self, tensordict: Optional[TensorDictBase] = None, **kwargs) -> TensorDictBase:
+        mask = np.ones(self.num_envs, dtype=bool)
+        if tensordict is not None and "_reset" in tensordict.keys():
+            mask = tensordict["_reset"].reshape(self.num_envs).cpu().numpy()
+        observations = np.zeros(self.observation_spec["agents", "observation"].shape, np.float32)
+        for i in range(self.num_envs):
+            if mask[i] or self._envs[i] is None:
+                env = _PogemaLifeLongNoObservation(
+                    self._grid_config(i % len(self._maps), int(self._rng.integers(2**31)))
+                )
+                env.reset()
+                self._envs[i], self._steps[i] = env, 0
+            observations[i] = self._observe(i)
+        return self._output(observations, np.zeros((self.num_envs, self.num_agents), bool))
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        actions = tensordict["agents", "action"].cpu().numpy()
+        observations = np.empty(self.observation_spec["agents", "observation"].shape, np.float32)
+        rewards = np.zeros((self.num_envs, self.num_agents), np.float32)
+        reached = np.zeros((self.num_envs, self.num_agents), bool)
+        agents = np.arange(self.num_agents)
+        for i, env in enumerate(self._envs):
+            width = env.grid.obstacles.shape[1]
+            before = np.asarray(env.grid.positions_xy) @ (width, 1)
+            _, goal_rewards, _, _, _ = env.step(actions[i].tolist())
+            after = np.asarray(env.grid.positions_xy) @ (width, 1)
+            reached[i] = np.asarray(goal_rewards) > 0
+            if self.reward == "goal":
+                rewards[i] = reached[i]
+            else:  # a step onto the next cell of the shortest path to the goal
+                next_cell = self._next[i][agents, before]
+                rewards[i] = self.path_reward * ((after == next_cell) & (after != before))
+            self._steps[i] += 1
+            observations[i] = self._observe(i)
+        out = self._output(observations, reached)
+        out.set(("agents", "reward"), torch.as_tensor(rewards, device=self.device).unsqueeze(-1))
+        return out
+
+    def _output(self, observations, reached) -> TensorDict:
+        b, n = self.num_envs, self.num_agents
+        truncated = torch.as_tensor(self._steps >= self.episode_length, device=self.device).unsqueeze(-1)
+        return TensorDict(
+            {
+                "agents": TensorDict(
+                    {
+                        "observation": torch.as_tensor(observations, device=self.device),
+                        "info": TensorDict(
+                            {"goal_reached": torch.as_tensor(reached, device=self.device)},
+                            batch_size=(b, n),
+                        ),
+                    },
+                    batch_size=(b, n),
+                ),
+                "done": truncated.clone(),
+                "terminated": torch.zeros_like(truncated),
+                "truncated": truncated,
+            },
+            batch_size=(b,),
+            device=self.device,
+        )

@@ -1,0 +1,135 @@
+"""``task=pogema/lifelong``: the batched POGEMA env as a BenchMARL task.
+
+Throughput (goals reached per step, all agents together) is logged in BenchMARL's
+evaluation logs as ``eval/agents/throughput`` by :class:`ThroughputLogger`, attached by
+MATES' algorithms (BenchMARL's run passes no callbacks; see :func:`attach_task_callbacks`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, MISSING
+from typing import Callable, Dict, List, Optional
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.data import Composite
+from torchrl.envs import EnvBase
+
+from benchmarl.environments.common import Task, TaskClass
+from benchmarl.experiment.callback import Callback
+from benchmarl.utils import DEVICE_TYPING
+
+from benchmarl_mates.conf_dir import CONF_DIR
+from benchmarl_mates.tasks.pogema.env import PogemaLifelongEnv
+
+
+def throughput(rollout: TensorDictBase) -> torch.Tensor:
+    """Goals reached per step, summed over agents: ``(*batch, steps, N)`` -> ``(*batch,)``."""
+    reached = rollout["next", "agents", "info", "goal_reached"].float()
+    return reached.sum(-1).mean(-1)
+
+
+class ThroughputLogger(Callback):
+    """Logs the mean throughput of each evaluation as ``eval/agents/throughput``."""
+
+    def on_evaluation_end(self, rollouts: List[TensorDictBase]):
+        value = torch.stack([throughput(r) for r in rollouts]).mean().item()
+        self.experiment.logger.log(
+            {"eval/agents/throughput": value}, step=self.experiment.n_iters_performed
+        )
+
+
+class PogemaClass(TaskClass):
+    """Lifelong POGEMA, one agent group, 5 discrete actions, per-agent rewards."""
+
+    def get_env_fun(
+        self, num_envs: int, continuous_actions: bool, seed: Optional[int], device: DEVICE_TYPING
+    ) -> Callable[[], EnvBase]:
+        config = dict(self.config)
+        task_seed = config.pop("seed")
+        seed = task_seed if seed is None else seed
+        return lambda: PogemaLifelongEnv(num_envs=num_envs, seed=seed, device=device, **config)
+
+    def supports_continuous_actions(self) -> bool:
+        return False
+
+    def supports_discrete_actions(self) -> bool:
+        return True
+
+    def has_render(self, env: EnvBase) -> bool:
+        return False
+
+    def max_steps(self, env: EnvBase) -> int:
+        return self.config["episode_length"]
+
+    def group_map(self, env: EnvBase) -> Dict[str, List[str]]:
+        return {"agents": [f"agent_{i}" for i in range(self.config["num_agents"])]}
+
+    def observation_spec(self, env: EnvBase) -> Composite:
+        spec = env.full_observation_spec_unbatched.clone()
+        del spec["agents", "info"]
+        return spec
+
+    def info_spec(self, env: EnvBase) -> Optional[Composite]:
+        spec = env.full_observation_spec_unbatched.clone()
+        del spec["agents", "observation"]
+        return spec
+
+    def state_spec(self, env: EnvBase) -> Optional[Composite]:
+        return None
+
+    def action_mask_spec(self, env: EnvBase) -> Optional[Composite]:
+        return None
+
+    def action_spec(self, env: EnvBase) -> Composite:
+        return env.full_action_spec_unbatched
+
+    @staticmethod
+    def log_info(batch: TensorDictBase) -> Dict[str, float]:
+        return {"collection/agents/throughput": throughput(batch).mean().item()}
+
+    @staticmethod
+    def env_name() -> str:
+        return "pogema"
+
+
+class PogemaTask(Task):
+    """POGEMA tasks of this package."""
+
+    LIFELONG = None
+
+    @staticmethod
+    def associated_class():
+        return PogemaClass
+
+    def get_from_yaml(self, path: Optional[str] = None):
+        """Loads ``conf/task/pogema/<task>.yaml`` of this package unless ``path`` is given."""
+        default = CONF_DIR / "task" / "pogema" / f"{self.name.lower()}.yaml"
+        return super().get_from_yaml(str(default) if path is None else path)
+
+
+def attach_task_callbacks(experiment) -> None:
+    """Adds the evaluation callbacks a task of this package needs (throughput for POGEMA)
+    to ``experiment``: ``benchmarl.run`` passes none, so MATES' algorithms call this."""
+    if isinstance(experiment.task, PogemaClass) and not any(
+        isinstance(c, ThroughputLogger) for c in experiment.callbacks
+    ):
+        callback = ThroughputLogger()
+        callback.experiment = experiment
+        experiment.callbacks = [*experiment.callbacks, callback]
+
+
+@dataclass
+class PogemaLifelongTaskConfig:
+    """Schema of ``conf/task/pogema/lifelong.yaml``."""
+
+    num_agents: int = MISSING
+    size: int = MISSING
+    density: float = MISSING
+    map_name: Optional[str] = MISSING
+    num_maps: int = MISSING
+    obs_radius: int = MISSING
+    episode_length: int = MISSING
+    collision_system: str = MISSING
+    reward: str = MISSING
+    path_reward: float = MISSING
+    seed: int = MISSING

@@ -1,0 +1,1 @@
+"""transfer of benchmarl-mates."""

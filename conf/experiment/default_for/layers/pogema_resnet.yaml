@@ -1,0 +1,2 @@
+defaults:
+  - /experiment/mates@_here_
