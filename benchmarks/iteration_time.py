@@ -2,7 +2,8 @@
 
     python benchmarks/iteration_time.py [--algorithm ippo] [--agents 8] [--iters 4]
 
-Navigation with 8 agents and BenchMARL's batch settings (6,000 frames per iteration);
+Navigation with 8 agents and BenchMARL's batch settings (6,000 frames per iteration;
+IPPO 10 minibatch passes, ISAC 200 updates of 128 frames);
 the first iteration of each run is a warm-up and not counted. Prints the ratio
 MATES / Classic for training (BenchMARL's ``timers/training_time`` span: minibatch
 updates) and for whole iterations (collection included).
@@ -48,6 +49,7 @@ def measure(model: str, args, folder: str) -> IterationTimer:
         f"experiment.max_n_iters={args.iters + 1}",
         "experiment.max_n_frames=null",
         f"experiment.on_policy_n_minibatch_iters={args.minibatch_iters}",
+        f"experiment.off_policy_n_optimizer_steps={args.optimizer_steps}",
         "experiment.evaluation=False",
         "experiment.checkpoint_at_end=False",
         f"experiment.save_folder={folder}",
@@ -67,7 +69,8 @@ def main():
     parser.add_argument("--algorithm", default="ippo")
     parser.add_argument("--agents", type=int, default=8)
     parser.add_argument("--iters", type=int, default=4)
-    parser.add_argument("--minibatch-iters", type=int, default=10)
+    parser.add_argument("--minibatch-iters", type=int, default=10, help="IPPO passes per batch")
+    parser.add_argument("--optimizer-steps", type=int, default=200, help="ISAC updates per batch")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     folder = tempfile.mkdtemp(prefix="mates_timing_")

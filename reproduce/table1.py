@@ -1,4 +1,4 @@
-"""Table I (parameters optimised during multi-agent training), IPPO columns, from the
+"""Table I (parameters optimised during multi-agent training), all five columns, from the
 networks really built. Writes reproduce/results/table1.md.
 
     python reproduce/table1.py
@@ -13,32 +13,43 @@ from pathlib import Path
 from benchmarl_mates.accounting import experiment_parameter_counts
 from benchmarl_mates.compose import experiment_from_overrides
 
-TASKS = {"Navigation IPPO": "vmas/navigation", "Discovery IPPO": "vmas/discovery_lidar"}
+#: column -> (algorithm, task, task overrides); POGEMA built small: counts do not depend on it
+TASKS = {
+    "POGEMA": ("ippo", "pogema/lifelong", ["task.num_agents=4", "task.size=12"]),
+    "Navigation IPPO": ("ippo", "vmas/navigation", []),
+    "Discovery IPPO": ("ippo", "vmas/discovery_lidar", []),
+    "Navigation ISAC": ("isac", "vmas/navigation", []),
+    "Discovery ISAC": ("isac", "vmas/discovery_lidar", []),
+}
 METHODS = {"Classic MARL": "layers/mlp", "MATES": "mates", "MATES-NH": "mates_nh"}
 PAPER = {
-    ("Classic MARL", "Navigation IPPO"): 142_602, ("Classic MARL", "Discovery IPPO"): 149_258,
-    ("MATES", "Navigation IPPO"): 5_029, ("MATES", "Discovery IPPO"): 8_383,
-    ("MATES-NH", "Navigation IPPO"): 4_772, ("MATES-NH", "Discovery IPPO"): 8_126,
+    "Classic MARL": [121_542, 142_602, 149_258, 214_538, 224_522],
+    "MATES": [8_931, 5_029, 8_383, 8_189, 13_220],
+    "MATES-NH": [1_186, 4_772, 8_126, 7_675, 12_706],
 }
 
 
-def trainable(model: str, task: str, folder: str) -> int:
+def trainable(method: str, column: str, folder: str) -> int:
+    algorithm, task, extra = TASKS[column]
+    model = METHODS[method]
+    if task.startswith("pogema/") and model == "layers/mlp":
+        model = "layers/pogema_resnet"
     experiment = experiment_from_overrides(
-        ["algorithm=ippo", f"model={model}", f"task={task}", "experiment=ci",
-         f"experiment.save_folder={folder}"]
+        [f"algorithm={algorithm}", f"model={model}", f"task={task}", "experiment=ci",
+         f"experiment.save_folder={folder}", *extra]
     )
     return experiment_parameter_counts(experiment)["agents"].trainable
 
 
 def main():
     folder = tempfile.mkdtemp(prefix="mates_table1_")
-    counts = {(m, t): trainable(model, task, folder) for m, model in METHODS.items() for t, task in TASKS.items()}
+    counts = {(m, t): trainable(m, t, folder) for m in METHODS for t in TASKS}
     lines = ["| Method | " + " | ".join(TASKS) + " |", "|---|" + "---|" * len(TASKS)]
     for method in METHODS:
         cells = []
-        for column in TASKS:
+        for column, paper in zip(TASKS, PAPER[method]):
             ours, classic = counts[method, column], counts["Classic MARL", column]
-            cells.append(f"{ours:,} ({100 * ours / classic:.1f}%), paper {PAPER[method, column]:,}")
+            cells.append(f"{ours:,} ({100 * ours / classic:.1f}%), paper {paper:,}")
         lines.append(f"| {method} | " + " | ".join(cells) + " |")
     table = "\n".join(lines)
     out = Path(__file__).parent / "results" / "table1.md"

@@ -64,3 +64,16 @@ def test_benchmarl_run_mates_isac_ci(tmp_path, task, count):
     assert "[benchmarl-mates] solo phase: isac on the single-agent counterpart" in result.stdout
     assert f"trainable {count}" in result.stdout
     assert list(run_dir.glob("*/checkpoints/checkpoint_1200.pt"))
+
+
+def test_benchmarl_run_mates_pogema_ci(tmp_path):
+    run_dir = tmp_path / "run"
+    result = _benchmarl(
+        tmp_path, "benchmarl.run", "algorithm=ippo", "model=mates", "task=pogema/lifelong",
+        "experiment=ci", "task.num_agents=4", "task.size=12", "task.episode_length=20",
+        f"hydra.run.dir={run_dir}",
+    )
+    assert "[benchmarl-mates] solo phase: ippo on the single-agent counterpart of pogema/lifelong" in result.stdout
+    assert "trainable 8,931" in result.stdout
+    (throughput,) = run_dir.glob("*/*/scalars/eval_agents_throughput.csv")
+    assert throughput.read_text().strip()

@@ -35,17 +35,17 @@ def benchmarl_alone(tmp_path_factory):
 
 def test_exact_command_adapts_the_critic():
     cfg = compose_config(COMMAND)
-    assert cfg.model.name == "mates_mlp" and cfg.model.train_head is False
-    assert cfg.critic_model.name == "mates_mlp", "critic stayed a plain MLP"
+    assert cfg.model.name == "mates" and cfg.model.train_head is False
+    assert cfg.critic_model.name == "mates", "critic stayed a plain MLP"
     assert cfg.critic_model.train_head is True
-    assert cfg.critic_model.backbone.name == "mlp"
+    assert cfg.critic_model.backbone["name"] == "mlp"
     assert OmegaConf.get_type(cfg.algorithm) is MatesIppoConfig
     assert cfg.experiment.loggers == ["csv"] and cfg.experiment.render is False
 
 
 def test_mates_nh_freezes_the_value_head():
     cfg = compose_config(["algorithm=ippo", "model=mates_nh", "task=vmas/navigation"])
-    assert cfg.critic_model.name == "mates_mlp" and cfg.critic_model.train_head is False
+    assert cfg.critic_model.name == "mates" and cfg.critic_model.train_head is False
 
 
 def test_explicit_critic_and_experiment_win():

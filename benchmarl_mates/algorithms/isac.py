@@ -89,7 +89,7 @@ class MatesIsac(Isac):
     def _init_adapters(self, group: str, online, n_slots: int) -> None:
         """A freshly initialised joint (observation, action) adapter in every Q-slot."""
         config = self.critic_model_config
-        (first,) = [v for k, v in online.items() if k.endswith(_ADAPTER + "params.0.weight")]
+        first = next(v for k, v in online.items() if _ADAPTER in k)  # first layer's weight
         for slot in range(n_slots):
             fresh = ObservationAdapter(
                 n_features=first.shape[-1],

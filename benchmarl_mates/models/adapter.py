@@ -8,7 +8,7 @@ from typing import Sequence, Type
 
 import torch
 from torch import nn
-from torchrl.modules import MultiAgentMLP
+from torchrl.modules import MLP, MultiAgentMLP
 
 from benchmarl_mates.models.frozen import head_parameter_names
 
@@ -35,15 +35,21 @@ class ObservationAdapter(nn.Module):
         if init not in ADAPTER_INITS:
             raise ValueError(f"adapter_init must be one of {ADAPTER_INITS}, got '{init}'")
         self.residual = init == "identity"
-        self.mlp = MultiAgentMLP(
-            n_agent_inputs=n_features,
-            n_agent_outputs=n_features,
-            n_agents=n_agents,
-            centralised=False,
-            share_params=share_params,
-            num_cells=list(num_cells),
-            activation_class=activation_class,
-            device=device,
+        layers = dict(num_cells=list(num_cells), activation_class=activation_class, device=device)
+        # One shared MLP is applied to every agent directly (MultiAgentMLP's functional
+        # call per forward costs as much as the adapter's arithmetic); per-agent weights
+        # need MultiAgentMLP.
+        self.mlp = (
+            MLP(in_features=n_features, out_features=n_features, **layers)
+            if share_params
+            else MultiAgentMLP(
+                n_agent_inputs=n_features,
+                n_agent_outputs=n_features,
+                n_agents=n_agents,
+                centralised=False,
+                share_params=False,
+                **layers,
+            )
         )
         if self.residual:
             with torch.no_grad():

@@ -26,7 +26,7 @@ from pogema import GridConfig
 from pogema.envs import PogemaLifeLong
 from pogema.grid import Grid
 
-from benchmarl_mates.tasks.pogema.paths import NextCellMaps, path_windows
+from benchmarl_mates.tasks.pogema.paths import PathTables
 
 REWARDS = ("path", "goal")
 
@@ -66,9 +66,9 @@ class PogemaLifelongEnv(EnvBase):
         self.collision_system = collision_system
         self._rng = np.random.default_rng(seed)
         self._maps = [self._make_map(size, density, map_name, seed + j) for j in range(num_maps)]
-        self._paths: List[Optional[NextCellMaps]] = [None] * num_maps
+        self._paths: List[Optional[PathTables]] = [None] * num_maps
         self._envs: List[Optional[PogemaLifeLong]] = [None] * num_envs
-        self._next = [None] * num_envs  # (N, H * W) next-cell maps of the agents' goals
+        self._rows = [None] * num_envs  # (N,) path-table rows of the agents' goals
         self._steps = np.zeros(num_envs, dtype=np.int64)
         self._make_specs()
 
@@ -92,12 +92,12 @@ class PogemaLifelongEnv(EnvBase):
             seed=seed,
         )
 
-    def _next_cell_maps(self, map_index: int, env: PogemaLifeLong) -> NextCellMaps:
+    def _path_tables(self, map_index: int, env: PogemaLifeLong) -> PathTables:
         if self._paths[map_index] is None:
             r = self.radius
             free = np.zeros(env.grid.obstacles.shape, dtype=bool)
             free[r:-r, r:-r] = self._maps[map_index] == 0
-            self._paths[map_index] = NextCellMaps(free)
+            self._paths[map_index] = PathTables(free)
         return self._paths[map_index]
 
     # -- observations -------------------------------------------------------------
@@ -105,18 +105,19 @@ class PogemaLifelongEnv(EnvBase):
         env, r = self._envs[i], self.radius
         grid = env.grid
         pos = np.asarray(grid.positions_xy)
-        maps = self._next_cell_maps(i % len(self._maps), env)
-        self._next[i] = np.stack([maps(goal) for goal in grid.finishes_xy])
+        tables = self._path_tables(i % len(self._maps), env)
+        self._rows[i] = np.array([tables.row(goal) for goal in grid.finishes_xy])
         k = 2 * r + 1
         rows, cols = pos[:, 0] - r, pos[:, 1] - r
         obstacles = sliding_window_view(grid.obstacles, (k, k))[rows, cols]
         agents = sliding_window_view(grid.positions, (k, k))[rows, cols]
-        path = path_windows(self._next[i], pos, grid.obstacles.shape[1], r)
+        path = tables.path_windows(self._rows[i], pos, r)
         return np.stack([path.astype(np.float32) - obstacles, agents], axis=1)
 
     # -- TorchRL ------------------------------------------------------------------
     def _make_specs(self):
         b, n, k = self.num_envs, self.num_agents, 2 * self.radius + 1
+        self._observation_shape = (b, n, 2, k, k)
         self.observation_spec = Composite(
             agents=Composite(
                 observation=Bounded(-1.0, 1.0, shape=(b, n, 2, k, k), dtype=torch.float32),
@@ -148,7 +149,7 @@ class PogemaLifelongEnv(EnvBase):
         mask = np.ones(self.num_envs, dtype=bool)
         if tensordict is not None and "_reset" in tensordict.keys():
             mask = tensordict["_reset"].reshape(self.num_envs).cpu().numpy()
-        observations = np.zeros(self.observation_spec["agents", "observation"].shape, np.float32)
+        observations = np.zeros(self._observation_shape, np.float32)
         for i in range(self.num_envs):
             if mask[i] or self._envs[i] is None:
                 env = _PogemaLifeLongNoObservation(
@@ -161,7 +162,7 @@ class PogemaLifelongEnv(EnvBase):
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         actions = tensordict["agents", "action"].cpu().numpy()
-        observations = np.empty(self.observation_spec["agents", "observation"].shape, np.float32)
+        observations = np.empty(self._observation_shape, np.float32)
         rewards = np.zeros((self.num_envs, self.num_agents), np.float32)
         reached = np.zeros((self.num_envs, self.num_agents), bool)
         agents = np.arange(self.num_agents)
@@ -174,7 +175,8 @@ class PogemaLifelongEnv(EnvBase):
             if self.reward == "goal":
                 rewards[i] = reached[i]
             else:  # a step onto the next cell of the shortest path to the goal
-                next_cell = self._next[i][agents, before]
+                tables = self._paths[i % len(self._maps)]
+                next_cell = tables.next[self._rows[i], before]
                 rewards[i] = self.path_reward * ((after == next_cell) & (after != before))
             self._steps[i] += 1
             observations[i] = self._observe(i)
@@ -183,24 +185,21 @@ class PogemaLifelongEnv(EnvBase):
         return out
 
     def _output(self, observations, reached) -> TensorDict:
-        b, n = self.num_envs, self.num_agents
+        # Built unvalidated: the shapes are fixed by the specs above, and TensorDict's
+        # checked constructor costs about as much as a pogema step with 64 agents.
+        b, n = torch.Size([self.num_envs]), torch.Size([self.num_envs, self.num_agents])
         truncated = torch.as_tensor(self._steps >= self.episode_length, device=self.device).unsqueeze(-1)
-        return TensorDict(
+        info = TensorDict._new_unsafe({"goal_reached": torch.as_tensor(reached, device=self.device)}, batch_size=n)
+        agents = TensorDict._new_unsafe(
+            {"observation": torch.as_tensor(observations, device=self.device), "info": info}, batch_size=n
+        )
+        return TensorDict._new_unsafe(
             {
-                "agents": TensorDict(
-                    {
-                        "observation": torch.as_tensor(observations, device=self.device),
-                        "info": TensorDict(
-                            {"goal_reached": torch.as_tensor(reached, device=self.device)},
-                            batch_size=(b, n),
-                        ),
-                    },
-                    batch_size=(b, n),
-                ),
+                "agents": agents,
                 "done": truncated.clone(),
                 "terminated": torch.zeros_like(truncated),
                 "truncated": truncated,
             },
-            batch_size=(b,),
+            batch_size=b,
             device=self.device,
         )
