@@ -10,11 +10,11 @@ from typing import Callable, Optional
 
 from torchrl.envs import EnvBase
 
-from benchmarl.environments import Task, VmasTask
+from benchmarl.environments import VmasTask
 from benchmarl.environments.vmas.common import VmasClass
 from benchmarl.utils import DEVICE_TYPING
 
-from benchmarl_mates.conf_dir import CONF_DIR
+from benchmarl_mates.tasks.common import PackageTask
 
 
 class VmasDiscoveryLidarClass(VmasClass):
@@ -33,7 +33,7 @@ class VmasDiscoveryLidarClass(VmasClass):
         )
 
 
-class MatesVmasTask(Task):
+class MatesVmasTask(PackageTask):
     """Tasks this package adds to BenchMARL's ``vmas`` environment."""
 
     DISCOVERY_LIDAR = None
@@ -42,10 +42,6 @@ class MatesVmasTask(Task):
     def associated_class():
         return VmasDiscoveryLidarClass
 
-    def get_from_yaml(self, path: Optional[str] = None):
-        """Loads ``conf/task/vmas/<task>.yaml`` of this package unless ``path`` is given."""
-        default = CONF_DIR / "task" / "vmas" / f"{self.name.lower()}.yaml"
-        return super().get_from_yaml(str(default) if path is None else path)
 
 
 @dataclass

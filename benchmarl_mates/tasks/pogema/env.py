@@ -165,7 +165,6 @@ class PogemaLifelongEnv(EnvBase):
         observations = np.empty(self._observation_shape, np.float32)
         rewards = np.zeros((self.num_envs, self.num_agents), np.float32)
         reached = np.zeros((self.num_envs, self.num_agents), bool)
-        agents = np.arange(self.num_agents)
         for i, env in enumerate(self._envs):
             width = env.grid.obstacles.shape[1]
             before = np.asarray(env.grid.positions_xy) @ (width, 1)

@@ -14,11 +14,11 @@ from tensordict import TensorDictBase
 from torchrl.data import Composite
 from torchrl.envs import EnvBase
 
-from benchmarl.environments.common import Task, TaskClass
+from benchmarl.environments.common import TaskClass
 from benchmarl.experiment.callback import Callback
 from benchmarl.utils import DEVICE_TYPING
 
-from benchmarl_mates.conf_dir import CONF_DIR
+from benchmarl_mates.tasks.common import PackageTask
 from benchmarl_mates.tasks.pogema.env import PogemaLifelongEnv
 
 
@@ -92,7 +92,7 @@ class PogemaClass(TaskClass):
         return "pogema"
 
 
-class PogemaTask(Task):
+class PogemaTask(PackageTask):
     """POGEMA tasks of this package."""
 
     LIFELONG = None
@@ -101,10 +101,6 @@ class PogemaTask(Task):
     def associated_class():
         return PogemaClass
 
-    def get_from_yaml(self, path: Optional[str] = None):
-        """Loads ``conf/task/pogema/<task>.yaml`` of this package unless ``path`` is given."""
-        default = CONF_DIR / "task" / "pogema" / f"{self.name.lower()}.yaml"
-        return super().get_from_yaml(str(default) if path is None else path)
 
 
 def attach_task_callbacks(experiment) -> None:
