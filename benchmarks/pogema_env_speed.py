@@ -59,7 +59,7 @@ def training_fps(args) -> float:
         [
             "algorithm=ippo", "model=mates", "task=pogema/lifelong", "experiment=mates",
             f"task.num_agents={args.agents}", f"task.size={args.size}",
-            "experiment.max_n_iters=3", "experiment.max_n_frames=null",
+            "experiment.max_n_iters=2", "experiment.max_n_frames=null",
             "experiment.on_policy_collected_frames_per_batch=1280",
             "experiment.on_policy_n_envs_per_worker=10", "experiment.on_policy_n_minibatch_iters=1",
             "experiment.on_policy_minibatch_size=128", "experiment.evaluation=False",
