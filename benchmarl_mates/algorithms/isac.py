@@ -29,7 +29,7 @@ from benchmarl.algorithms.common import Algorithm
 from benchmarl_mates.accounting import report_parameters
 from benchmarl_mates.algorithms.trainable import model_lr, trainable_optimizer_params
 from benchmarl_mates.models.adapter import ObservationAdapter
-from benchmarl_mates.models.frozen import FrozenBackboneConfig
+from benchmarl_mates.models.frozen import FrozenBackboneConfig, last_layer_names
 from benchmarl_mates.models.mates import MatesConfig
 from benchmarl_mates.models.mates_mlp import MatesMlpConfig
 from benchmarl_mates.tasks.pogema.task import attach_task_callbacks
@@ -61,7 +61,7 @@ class MatesIsac(Isac):
         backbone = {k: p for k, p in online.items() if _BACKBONE in k}
         if config.checkpoint is not None:
             self._load_solo_slots(config.checkpoint, group, loss.num_qvalue_nets, backbone)
-        heads = set(_head_keys(backbone)) if config.train_head else set()
+        heads = set(last_layer_names(backbone)) if config.train_head else set()
         for key, param in backbone.items():
             param.requires_grad_(key in heads)
         if isinstance(config, (MatesConfig, MatesMlpConfig)):
@@ -112,13 +112,6 @@ class MatesIsac(Isac):
             "loss_qvalue": model_lr(self.critic_model_config),
         }
         return trainable_optimizer_params(parameters, lrs)
-
-
-def _head_keys(backbone: Dict[str, torch.Tensor]):
-    """Keys of the last layer (those sharing the last key's prefix)."""
-    keys = list(backbone)
-    prefix = keys[-1].rsplit(".", 1)[0]
-    return [k for k in keys if k.rsplit(".", 1)[0] == prefix]
 
 
 @dataclass

@@ -8,7 +8,7 @@ Gradients still flow through the frozen computation to whatever produced its inp
 from __future__ import annotations
 
 from dataclasses import dataclass, MISSING
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, Iterable, List, Optional
 
 from tensordict import TensorDictBase
 from torch import nn
@@ -31,11 +31,17 @@ def model_config_from_dict(config: Dict[str, Any]) -> ModelConfig:
     return model_config_registry[name](**parse_model_config(config))
 
 
-def head_parameter_names(module: nn.Module) -> List[str]:
-    """Names of the last layer's parameters (those sharing the last parameter's prefix)."""
-    names = [name for name, _ in module.named_parameters()]
+def last_layer_names(names: Iterable[str]) -> List[str]:
+    """The names, among parameter ``names`` in module order, of the last layer's
+    parameters (those sharing the last name's prefix)."""
+    names = list(names)
     prefix = names[-1].rsplit(".", 1)[0]
     return [name for name in names if name.rsplit(".", 1)[0] == prefix]
+
+
+def head_parameter_names(module: nn.Module) -> List[str]:
+    """Names of the last layer's parameters of ``module``."""
+    return last_layer_names(name for name, _ in module.named_parameters())
 
 
 class FrozenBackbone(Model):
@@ -95,9 +101,9 @@ class FrozenBackbone(Model):
                 "is only for the frozen-random-backbone ablation."
             )
         self.model.requires_grad_(False)
-        self.head_names = head_parameter_names(self.model) if train_head else []
+        head = head_parameter_names(self.model) if train_head else []
         for name, param in self.model.named_parameters():
-            if name in self.head_names:
+            if name in head:
                 param.requires_grad_(True)
 
     def _forward(self, tensordict: TensorDictBase) -> TensorDictBase:

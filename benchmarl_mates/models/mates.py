@@ -45,8 +45,7 @@ class Mates(Model):
         q_slot: Optional[int] = None,
         **kwargs,
     ):
-        super().__init__(**kwargs)
-        self.lr = lr
+        super().__init__(**kwargs)  # lr is read from the config by MATES' algorithms
         self.feature_sizes = [self.input_spec[key].shape[-1] for key in self.in_keys]
         self.adapter = self._build_adapter(adapter_init)
         self.backbone = FrozenBackbone(

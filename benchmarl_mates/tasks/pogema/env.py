@@ -92,11 +92,11 @@ class PogemaLifelongEnv(EnvBase):
             seed=seed,
         )
 
-    def _path_tables(self, map_index: int, env: PogemaLifeLong) -> PathTables:
+    def _path_tables(self, map_index: int) -> PathTables:
+        """The map's path tables, on pogema's grid padded by the observation radius
+        (cells outside the map are never reachable)."""
         if self._paths[map_index] is None:
-            r = self.radius
-            free = np.zeros(env.grid.obstacles.shape, dtype=bool)
-            free[r:-r, r:-r] = self._maps[map_index] == 0
+            free = np.pad(self._maps[map_index] == 0, self.radius, constant_values=False)
             self._paths[map_index] = PathTables(free)
         return self._paths[map_index]
 
@@ -105,7 +105,7 @@ class PogemaLifelongEnv(EnvBase):
         env, r = self._envs[i], self.radius
         grid = env.grid
         pos = np.asarray(grid.positions_xy)
-        tables = self._path_tables(i % len(self._maps), env)
+        tables = self._path_tables(i % len(self._maps))
         self._rows[i] = np.array([tables.row(goal) for goal in grid.finishes_xy])
         k = 2 * r + 1
         rows, cols = pos[:, 0] - r, pos[:, 1] - r
@@ -120,7 +120,7 @@ class PogemaLifelongEnv(EnvBase):
         self._observation_shape = (b, n, 2, k, k)
         self.observation_spec = Composite(
             agents=Composite(
-                observation=Bounded(-1.0, 1.0, shape=(b, n, 2, k, k), dtype=torch.float32),
+                observation=Bounded(-1.0, 1.0, shape=self._observation_shape, dtype=torch.float32),
                 info=Composite(
                     goal_reached=Categorical(2, shape=(b, n), dtype=torch.bool), shape=(b, n)
                 ),
