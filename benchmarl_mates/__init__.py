@@ -1,8 +1,8 @@
 """benchmarl-mates: MATES (frozen single-agent policies, trainable observation adapters)
-as a BenchMARL extension. ``register()`` adds its models, algorithms, tasks, Hydra schemas
-and resolver to BenchMARL; it is idempotent and run on import."""
+as a BenchMARL extension. ``register()`` adds its models, algorithms, tasks and Hydra
+nodes to BenchMARL; it is idempotent and run on import."""
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 
 def register() -> None:
@@ -13,47 +13,42 @@ def register() -> None:
 
     from benchmarl_mates.algorithms.ippo import MatesIppoConfig
     from benchmarl_mates.algorithms.isac import MatesIsacConfig
-    from benchmarl_mates.models.backbones import register_resolver as register_backbones
-    from benchmarl_mates.models.frozen import FrozenBackboneConfig
-    from benchmarl_mates.models.mates import MatesConfig
+    from benchmarl_mates.methods import METHODS, variant_node
+    from benchmarl_mates.models.adapter_only import AdapterOnlyConfig
+    from benchmarl_mates.models.mates_auto import MatesConfig
     from benchmarl_mates.models.mates_cnn import MatesCnnConfig
     from benchmarl_mates.models.mates_mlp import MatesMlpConfig
     from benchmarl_mates.models.pogema_resnet import PogemaResNetConfig
+    from benchmarl_mates.models.random_policy import RandomPolicyConfig
+    from benchmarl_mates.models.solo_network import FineTuneConfig, FrozenBackboneConfig
     from benchmarl_mates.tasks.pogema.task import PogemaLifelongTaskConfig, PogemaTask
     from benchmarl_mates.tasks.vmas import DiscoveryLidarTaskConfig, MatesVmasTask
-    from benchmarl_mates.transfer.hydra_solo import register_resolver
 
-    model_config_registry.update(
-        {
-            "mates": MatesConfig,
-            "mates_mlp": MatesMlpConfig,
-            "mates_cnn": MatesCnnConfig,
-            "frozen_backbone": FrozenBackboneConfig,
-            "pogema_resnet": PogemaResNetConfig,
-        }
+    models = (
+        MatesConfig, MatesMlpConfig, MatesCnnConfig, FrozenBackboneConfig, FineTuneConfig,
+        RandomPolicyConfig, AdapterOnlyConfig, PogemaResNetConfig,
     )
+    model_config_registry.update({config.registry_name: config for config in models})
     task_config_registry.update(
-        {
-            "vmas/discovery_lidar": MatesVmasTask.DISCOVERY_LIDAR,
-            "pogema/lifelong": PogemaTask.LIFELONG,
-        }
+        {"vmas/discovery_lidar": MatesVmasTask.DISCOVERY_LIDAR, "pogema/lifelong": PogemaTask.LIFELONG}
     )
     _task_class_registry.update(
-        {
-            "vmas_discovery_lidar": DiscoveryLidarTaskConfig,
-            "pogema_lifelong": PogemaLifelongTaskConfig,
-        }
+        {"vmas_discovery_lidar": DiscoveryLidarTaskConfig, "pogema_lifelong": PogemaLifelongTaskConfig}
     )
 
     store = ConfigStore.instance()
     store.store(name="mates_ippo_config", group="algorithm", node=MatesIppoConfig)
     store.store(name="mates_isac_config", group="algorithm", node=MatesIsacConfig)
-    store.store(
-        name="vmas_discovery_lidar_config", group="task", node=DiscoveryLidarTaskConfig
-    )
+    store.store(name="vmas_discovery_lidar_config", group="task", node=DiscoveryLidarTaskConfig)
     store.store(name="pogema_lifelong_config", group="task", node=PogemaLifelongTaskConfig)
-    register_resolver()
-    register_backbones()
+    for name, method in METHODS.items():
+        for algorithm in method.algorithms:
+            store.store(
+                name=algorithm,
+                group=f"mates_variant/{name}",
+                package="_global_",
+                node=variant_node(method, algorithm),
+            )
 
 
 register()

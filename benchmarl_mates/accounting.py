@@ -1,4 +1,5 @@
-"""Parameter accounting in Table I's terms: what the optimizers update vs. what is built."""
+"""Parameter accounting in Table I's terms: what the optimizers update vs. what is built,
+split by the role each model gives its parameters (``models/roles.py``)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -6,12 +7,20 @@ from typing import Dict
 
 from torch import nn
 
+from benchmarl_mates.models.roles import network_roles
+
+#: SAC's entropy temperature, trained in every variant whose actor trains.
+LOG_ALPHA = "log_alpha"
+#: Trained parameters of a model that declares no roles (BenchMARL's, e.g. Classic MARL).
+NETWORK = "network"
+#: Frozen parameters of such a model.
+FROZEN_NETWORK = "frozen"
+
 
 @dataclass
 class ParameterCounts:
-    """``trainable`` = parameters with ``requires_grad`` (what MATES' optimizers update);
-    ``parts`` splits everything by role: adapter, value_head, log_alpha, other trainable,
-    frozen."""
+    """``trainable``: parameters the optimizers update; ``parts``: every parameter by role
+    (adapter, value_head, frozen, finetuned, head, network, log_alpha, ...)."""
 
     trainable: int
     total: int
@@ -23,25 +32,30 @@ class ParameterCounts:
         return f"trainable {self.trainable:,} of {self.total:,} ({share:.1f}%): {parts}"
 
 
-def _part(name: str, requires_grad: bool) -> str:
-    if not requires_grad:
-        return "frozen"
-    if name.rsplit(".", 1)[-1] == "log_alpha":
-        return "log_alpha"  # SAC's entropy temperature, trained in every variant
-    if ".adapter." in f".{name}":
-        return "adapter"
-    if ".backbone." in f".{name}":
-        return "value_head"
-    return "trainable"
+def loss_parameter_roles(loss: nn.Module) -> Dict[str, str]:
+    """``{name in loss.named_parameters(): role}``. A loss keeps each network's parameters
+    as ``<network>_params`` (TorchRL's functional copies); their roles are those the
+    network's models declare."""
+    roles = {}
+    for name, _ in loss.named_children():
+        network = getattr(loss, name[: -len("_params")], None) if name.endswith("_params") else None
+        if isinstance(network, nn.Module):
+            roles.update({f"{name}.{key}": role for key, role in network_roles(network).items()})
+    return roles
 
 
-def count_parameters(module: nn.Module) -> ParameterCounts:
-    """Counts each distinct parameter of ``module`` (a loss module or a model) once."""
+def count_parameters(loss: nn.Module) -> ParameterCounts:
+    """Counts each distinct parameter of ``loss`` (a loss module or a model) once, by role."""
+    roles = loss_parameter_roles(loss)
     parts: Dict[str, int] = {}
-    for name, param in module.named_parameters():
-        part = _part(name, param.requires_grad)
-        parts[part] = parts.get(part, 0) + param.numel()
-    trainable = sum(n for part, n in parts.items() if part != "frozen")
+    trainable = 0
+    for name, param in loss.named_parameters():
+        if name.rsplit(".", 1)[-1] == LOG_ALPHA:
+            role = LOG_ALPHA
+        else:
+            role = roles.get(name, NETWORK if param.requires_grad else FROZEN_NETWORK)
+        parts[role] = parts.get(role, 0) + param.numel()
+        trainable += param.numel() if param.requires_grad else 0
     return ParameterCounts(trainable=trainable, total=sum(parts.values()), parts=parts)
 
 

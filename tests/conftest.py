@@ -43,10 +43,47 @@ def build(tmp_path):
 
 def solo_tensors(checkpoint, network):
     """``{name inside the solo network: tensor}`` of the solo checkpoint."""
-    state = torch.load(checkpoint, map_location="cpu", weights_only=False)["loss_agents"]
+    state = torch.load(checkpoint, map_location="cpu", weights_only=True)["loss_agents"]
     prefix = f"{network}_network_params."  # actor, critic or qvalue
     return {
         k[len(prefix):]: v
         for k, v in state.items()
         if k.startswith(prefix) and not k[len(prefix):].startswith("__")
     }
+
+
+def roles(loss):
+    """``{loss parameter name: role}`` as the models declare them."""
+    from benchmarl_mates.accounting import loss_parameter_roles
+
+    return loss_parameter_roles(loss)
+
+
+def solo_run(tmp_path, task="vmas/navigation", algorithm="ippo", cache=None, **task_changes):
+    """The solo phase of ``algorithm=<algorithm> model=mates task=<task> experiment=ci``,
+    with ``task_changes`` made to the multi-agent task first (e.g. another lidar)."""
+    import dataclasses
+
+    from benchmarl.hydra_config import (
+        load_algorithm_config_from_hydra,
+        load_experiment_config_from_hydra,
+    )
+    from omegaconf import OmegaConf
+
+    from benchmarl_mates.compose import compose_config
+    from benchmarl_mates.prerequisites.solo import solo_phase, SoloSettings
+    from benchmarl_mates.tasks.registry import profile_of
+
+    cfg = compose_config([f"algorithm={algorithm}", "model=mates", f"task={task}", "experiment=ci"])
+    network = profile_of(task).solo_network()
+    algorithm_config = load_algorithm_config_from_hydra(cfg.algorithm)
+    return solo_phase(
+        task_name=task,
+        task_config={**OmegaConf.to_container(cfg.task, resolve=True), **task_changes},
+        algorithm_config=dataclasses.replace(algorithm_config, solo={}),
+        actor=network,
+        critic=network,
+        experiment_config=load_experiment_config_from_hydra(cfg.experiment),
+        seed=0,
+        settings=SoloSettings(cache_dir=None if cache is None else str(cache)),
+    )

@@ -6,6 +6,7 @@ import sys
 import pytest
 import torch
 
+from benchmarl_mates.models.solo_network import last_layer_names
 from conftest import solo_tensors
 
 
@@ -35,16 +36,17 @@ def test_benchmarl_run_mates_ci(tmp_path):
     (final,) = run_dir.glob("*/checkpoints/checkpoint_1200.pt")
     (solo,) = (tmp_path / "cache" / "solo").glob("*/*/checkpoints/checkpoint_1200.pt")
 
-    state = torch.load(final, map_location="cpu", weights_only=False)["loss_agents"]
+    state = torch.load(final, map_location="cpu", weights_only=True)["loss_agents"]
     for network in ("actor", "critic"):
         frozen = {k: v for k, v in state.items() if k.startswith(f"{network}_network_params.") and ".backbone.model." in k}
         solo_state = solo_tensors(solo, network)
-        assert len(frozen) == 6
+        # MATES trains the critic's value head: the solo critic's last layer
+        head = set(last_layer_names(solo_state)) if network == "critic" else set()
+        assert len(frozen) == 6 and len(head) == (2 if network == "critic" else 0)
         for key, value in frozen.items():
             suffix = key.split("backbone.model.", 1)[1]
-            (solo_value,) = [v for k, v in solo_state.items() if k.endswith(suffix)]
-            is_head = network == "critic" and ".params.4." in key
-            assert torch.equal(value, solo_value) != is_head, key
+            ((solo_key, solo_value),) = [(k, v) for k, v in solo_state.items() if k.endswith(suffix)]
+            assert torch.equal(value, solo_value) != (solo_key in head), key
 
     # BenchMARL's own evaluate entry point reloads the MATES run (solo phase reused).
     evaluated = _benchmarl(tmp_path, "benchmarl.evaluate", str(final))

@@ -38,7 +38,7 @@ def test_exact_command_adapts_the_critic():
     assert cfg.model.name == "mates" and cfg.model.train_head is False
     assert cfg.critic_model.name == "mates", "critic stayed a plain MLP"
     assert cfg.critic_model.train_head is True
-    assert cfg.critic_model.backbone["name"] == "mlp"
+    assert cfg.critic_model.backbone is None  # the task's solo network, filled in when built
     assert OmegaConf.get_type(cfg.algorithm) is MatesIppoConfig
     assert cfg.experiment.loggers == ["csv"] and cfg.experiment.render is False
 

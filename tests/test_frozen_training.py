@@ -4,7 +4,8 @@ import pytest
 import torch
 
 from benchmarl_mates.compose import experiment_from_overrides
-from conftest import ci_overrides, solo_tensors
+from benchmarl_mates.models.roles import ADAPTER, FROZEN, VALUE_HEAD
+from conftest import ci_overrides, roles, solo_tensors
 
 
 def _solo_name(param_name):
@@ -45,19 +46,24 @@ def test_frozen_backbones_bit_identical_in_the_loss_module(trained):
             if "backbone." in name and not param.requires_grad:
                 assert torch.equal(param, _solo_value(solo, name)), name
                 n_frozen += 1
-    assert n_frozen == 12 if variant == "mates_nh" else 10
+    # 3 Linear layers x (weight, bias) per network; MATES trains the critic's last one
+    assert n_frozen == (12 if variant == "mates_nh" else 10)
 
 
 def test_value_head_trains_only_under_mates(trained):
     variant, experiment, before = trained
-    critic = experiment.losses["agents"].critic_network_params.flatten_keys(".")
-    head = {n: p for n, p in critic.items() if n.startswith("backbone.") and p.requires_grad}
+    loss = experiment.losses["agents"]
+    params = dict(loss.named_parameters())
+    head = [n for n, role in roles(loss).items() if role == VALUE_HEAD]
+    trained_backbone = [n for n, p in params.items() if ".backbone." in n and p.requires_grad]
+    assert sorted(trained_backbone) == sorted(head)
     if variant == "mates_nh":
-        assert head == {}
-    else:
-        assert sorted(head) == ["backbone.model.mlp.params.4.bias", "backbone.model.mlp.params.4.weight"]
-        for name, param in head.items():
-            assert not torch.equal(param, before[f"critic_network_params.{name}"]), name
+        assert head == []
+    else:  # the critic's last Linear(256, 1): weight and bias
+        assert sorted(params[n].shape for n in head) == [(1,), (1, 256)]
+        assert all(n.startswith("critic_network_params.") for n in head)
+        for name in head:
+            assert not torch.equal(params[name], before[name]), name
 
 
 def test_collector_policy_reads_the_solo_weights(trained):
@@ -80,12 +86,14 @@ def test_every_adapter_tensor_changed(trained):
         assert not torch.equal(param, before[name]), name
 
 
-def test_trainable_tensors_are_named_adapter_or_head(trained):
+def test_roles_say_what_trains(trained):
     _, experiment, _ = trained
-    for name, param in experiment.losses["agents"].named_parameters():
-        if param.requires_grad:
-            assert ".adapter." in name or name.endswith(("params.4.weight", "params.4.bias")), name
-        else:
+    loss = experiment.losses["agents"]
+    declared = roles(loss)
+    for name, param in loss.named_parameters():
+        assert param.requires_grad == (declared[name] != FROZEN), name
+        assert (".adapter." in name) == (declared[name] == ADAPTER), name
+        if not param.requires_grad:
             assert ".backbone." in name, name
 
 

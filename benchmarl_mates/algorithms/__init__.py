@@ -1,5 +1,1 @@
-"""MATES' variants of BenchMARL's algorithms, by BenchMARL registry name."""
-from benchmarl_mates.algorithms.ippo import MatesIppoConfig
-from benchmarl_mates.algorithms.isac import MatesIsacConfig
-
-MATES_ALGORITHMS = {"ippo": MatesIppoConfig, "isac": MatesIsacConfig}
+"""BenchMARL's IPPO and ISAC for this package's models (``common.py``: what both add)."""

@@ -1,13 +1,14 @@
-"""IPPO for MATES: BenchMARL's IPPO loss and updates unchanged; only the trainable
-tensors (adapters, value head) reach the two Adam optimizers.
+"""IPPO for this package's models: BenchMARL's IPPO loss and updates unchanged, with the
+models prepared and only trainable tensors in its two Adam optimizers
+(:class:`~benchmarl_mates.algorithms.common.MatesAlgorithm`).
 
 Subclassed because BenchMARL has no hook to keep ``requires_grad=False`` tensors out of
-its optimizers; ``model=mates`` selects it for ``algorithm=ippo`` (``conf/mates_variant``).
+its optimizers; this package's model yamls select it for ``algorithm=ippo``.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Dict, Iterable, Type
+from dataclasses import dataclass, field
+from typing import Any, Dict, Iterable, Type
 
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule
@@ -16,20 +17,20 @@ from torchrl.objectives import ClipPPOLoss
 from benchmarl.algorithms import Ippo, IppoConfig
 from benchmarl.algorithms.common import Algorithm
 
-from benchmarl_mates.accounting import report_parameters
+from benchmarl_mates.algorithms.common import MatesAlgorithm, model_lr, trainable_param_groups
 from benchmarl_mates.algorithms.shared import shared_parameter_ids, tie_shared_modules
-from benchmarl_mates.algorithms.trainable import model_lr, trainable_optimizer_params
-from benchmarl_mates.tasks.pogema.task import attach_task_callbacks
 
 
-class MatesIppo(Ippo):
-    """:class:`~benchmarl.algorithms.Ippo` with frozen tensors kept out of the optimizers;
-    actor and critic sharing modules train with one optimizer on the summed loss."""
+class MatesIppo(MatesAlgorithm, Ippo):
+    """:class:`~benchmarl.algorithms.Ippo` for this package's models; actor and critic
+    sharing modules train with one optimizer on the summed loss."""
+
+    actor_loss = "loss_objective"
+    critic_loss = "loss_critic"
 
     def __init__(self, **kwargs):
-        super().__init__(**kwargs)
         self._shared_groups = set()
-        attach_task_callbacks(self.experiment)
+        super().__init__(**kwargs)
 
     def get_critic(self, group: str) -> TensorDictModule:
         critic = super().get_critic(group)
@@ -38,19 +39,13 @@ class MatesIppo(Ippo):
 
     def _get_parameters(self, group: str, loss: ClipPPOLoss) -> Dict[str, Iterable]:
         parameters = super()._get_parameters(group, loss)
-        report_parameters(group, loss)
-        if shared_parameter_ids(loss.actor_network, loss.critic_network):
-            self._shared_groups.add(group)
-            together = {id(p): p for ps in parameters.values() for p in ps}
-            return trainable_optimizer_params(
-                {"loss_objective": list(together.values())},
-                {"loss_objective": model_lr(self.model_config)},
-            )
-        lrs = {
-            "loss_objective": model_lr(self.model_config),
-            "loss_critic": model_lr(self.critic_model_config),
-        }
-        return trainable_optimizer_params(parameters, lrs)
+        if not shared_parameter_ids(loss.actor_network, loss.critic_network):
+            return parameters
+        self._shared_groups.add(group)
+        together = {id(p): p for groups in parameters.values() for g in groups for p in g["params"]}
+        return trainable_param_groups(
+            {self.actor_loss: together.values()}, {self.actor_loss: model_lr(self.model_config)}
+        )
 
     def process_loss_vals(self, group: str, loss_vals: TensorDictBase) -> TensorDictBase:
         loss_vals = super().process_loss_vals(group, loss_vals)
@@ -62,7 +57,11 @@ class MatesIppo(Ippo):
 
 @dataclass
 class MatesIppoConfig(IppoConfig):
-    """IPPO's config, unchanged; selects :class:`MatesIppo`."""
+    """IPPO's config and the ``solo`` settings; selects :class:`MatesIppo`."""
+
+    #: the ``solo`` node: fields of :class:`SoloSettings` (a dict, so that BenchMARL's
+    #: reload can update it from a run's saved config)
+    solo: Dict[str, Any] = field(default_factory=dict)
 
     @staticmethod
     def associated_class() -> Type[Algorithm]:

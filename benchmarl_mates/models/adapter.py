@@ -10,7 +10,7 @@ import torch
 from torch import nn
 from torchrl.modules import MLP, MultiAgentMLP
 
-from benchmarl_mates.models.frozen import head_parameter_names
+from benchmarl_mates.models.solo_network import head_parameter_names
 
 #: ``plain`` is the paper's adapter; ``identity`` is residual, ``x + MLP(x)``, with the
 #: last layer zeroed so that C_phi is the identity (MATES policy == solo policy) at start.

@@ -1,5 +1,4 @@
-"""Mates: pi_MATES(a | o) = pi_solo(a | C_phi(o)), the composition behind MatesMlp and MatesCnn,
-and ``MatesConfig`` (``model=mates``), which picks one of them from the observations.
+"""Mates: pi_MATES(a | o) = pi_solo(a | C_phi(o)), the composition behind MatesMlp and MatesCnn.
 
 The model's inputs (each ``(*batch, n_agents, *f_k)``; e.g. the observation, or the
 observation and the action of a Q-network) are concatenated on the last dim, mapped by
@@ -11,18 +10,20 @@ Trainable: ``adapter.*`` and, with ``train_head``, the backbone's last layer.
 from __future__ import annotations
 
 from dataclasses import dataclass, MISSING
-from typing import Any, Dict, Optional, Sequence, Type
+from typing import Any, Dict, List, Optional, Tuple
 
 import torch
 from tensordict import TensorDictBase
 from torch import nn
 
-from benchmarl.models.common import Model, ModelConfig
+from benchmarl.models.common import Model
 
-from benchmarl_mates.models.frozen import FrozenBackbone
+from benchmarl_mates.models.adapter import ADAPTER_INITS
+from benchmarl_mates.models.roles import ADAPTER, RoleModel, SoloBackedConfig
+from benchmarl_mates.models.solo_network import FrozenBackbone, SoloNetwork
 
 
-class Mates(Model):
+class Mates(RoleModel, Model):
     """A trainable adapter in front of a frozen solo network.
 
     Args:
@@ -30,35 +31,51 @@ class Mates(Model):
         checkpoint (str): the solo experiment's BenchMARL checkpoint.
         train_head (bool): train the backbone's last layer (MATES critic) or not (MATES-NH).
         adapter_init (str): ``plain`` (paper) or ``identity`` (residual, zero last layer).
-        lr (float, optional): learning rate of this model's trainable tensors; ``None``
-            uses ``experiment.lr``.
+        random_backbone (bool): a frozen randomly initialised backbone instead of the solo
+            network (ablation).
         q_slot (int, optional): which Q-network of a multi-Q solo critic to load.
+        lr (float, optional): learning rate of the trainable tensors (read by MATES'
+            algorithms); ``None`` uses ``experiment.lr``.
     """
 
     def __init__(
         self,
-        backbone: Dict[str, Any],
+        backbone: Optional[Dict[str, Any]],
         checkpoint: Optional[str],
         train_head: bool,
         adapter_init: str,
+        random_backbone: bool,
+        q_slot: Optional[int],
         lr: Optional[float],
-        q_slot: Optional[int] = None,
         **kwargs,
     ):
-        super().__init__(**kwargs)  # lr is read from the config by MATES' algorithms
+        super().__init__(**kwargs)
+        self.adapter_init = adapter_init
         self.feature_sizes = [self.input_spec[key].shape[-1] for key in self.in_keys]
-        self.adapter = self._build_adapter(adapter_init)
+        self.adapter = self.new_adapter()
         self.backbone = FrozenBackbone(
             backbone=backbone,
             checkpoint=checkpoint,
             train_head=train_head,
+            random_backbone=random_backbone,
             q_slot=q_slot,
+            lr=lr,
             **kwargs,
         )
 
-    def _build_adapter(self, init: str) -> nn.Module:
-        """The trainable C_phi, mapping the concatenated inputs to their own shape."""
+    def new_adapter(self) -> nn.Module:
+        """A freshly initialised C_phi, mapping the concatenated inputs to their own shape."""
         raise NotImplementedError
+
+    def parameter_roles(self) -> Dict[str, str]:
+        roles = {f"adapter.{name}": ADAPTER for name, _ in self.adapter.named_parameters()}
+        roles.update(
+            {f"backbone.{name}": role for name, role in self.backbone.parameter_roles().items()}
+        )
+        return roles
+
+    def solo_networks(self) -> List[Tuple[str, SoloNetwork]]:
+        return [("backbone.", self.backbone)]
 
     def _perform_checks(self):
         super()._perform_checks()
@@ -83,46 +100,15 @@ class Mates(Model):
 
 
 @dataclass
-class MatesConfig(ModelConfig):
-    """``model=mates``: :class:`~benchmarl_mates.models.mates_mlp.MatesMlp` for flat
-    observations (VMAS), :class:`~benchmarl_mates.models.mates_cnn.MatesCnn` for
-    ``(C, H, W)`` images (POGEMA), chosen from the input spec when the model is built.
-    The fields of both adapters are here; each model takes its own."""
+class MatesFields(SoloBackedConfig):
+    """The fields every MATES model config has (see :class:`Mates`)."""
 
-    backbone: Dict[str, Any] = MISSING
-    checkpoint: Optional[str] = MISSING
     train_head: bool = MISSING
     adapter_init: str = MISSING
-    adapter_num_cells: Sequence[int] = MISSING
-    adapter_activation_class: Type[nn.Module] = MISSING
-    adapter_channels: int = MISSING
-    lr: Optional[float] = None
-    q_slot: Optional[int] = None
 
-    def concrete(self, input_spec) -> ModelConfig:
-        """The MatesMlp or MatesCnn config for inputs ``input_spec``."""
-        from benchmarl_mates.models.mates_cnn import MatesCnnConfig
-        from benchmarl_mates.models.mates_mlp import MatesMlpConfig
-
-        common = dict(
-            backbone=self.backbone, checkpoint=self.checkpoint, train_head=self.train_head,
-            adapter_init=self.adapter_init, lr=self.lr,
-        )
-        if any(len(spec.shape) == 4 for spec in input_spec.values(True, True)):
-            config = MatesCnnConfig(adapter_channels=self.adapter_channels, **common)
-        else:
-            config = MatesMlpConfig(
-                adapter_num_cells=self.adapter_num_cells,
-                adapter_activation_class=self.adapter_activation_class,
-                q_slot=self.q_slot,
-                **common,
+    def __post_init__(self):
+        if self.adapter_init not in ADAPTER_INITS:
+            raise ValueError(
+                f"model.adapter_init must be one of {ADAPTER_INITS}, got '{self.adapter_init}' "
+                "(plain: the paper's adapter; identity: starts as the solo policy)."
             )
-        config.is_critic = self.is_critic
-        return config
-
-    def get_model(self, input_spec, *args, **kwargs) -> Model:
-        return self.concrete(input_spec).get_model(input_spec, *args, **kwargs)
-
-    @staticmethod
-    def associated_class():
-        return Mates

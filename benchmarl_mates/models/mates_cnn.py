@@ -5,14 +5,12 @@ critic (see :meth:`MatesCnn.shared_module_names`)."""
 from __future__ import annotations
 
 from dataclasses import dataclass, MISSING
-from typing import Any, Dict, List, Optional
+from typing import List
 
 from torch import nn
 
-from benchmarl.models.common import ModelConfig
-
-from benchmarl_mates.models.mates import Mates
 from benchmarl_mates.models.adapter import ConvObservationAdapter
+from benchmarl_mates.models.mates import Mates, MatesFields
 
 
 class MatesCnn(Mates):
@@ -27,11 +25,11 @@ class MatesCnn(Mates):
         self.adapter_channels = adapter_channels
         super().__init__(**kwargs)
 
-    def _build_adapter(self, init: str) -> nn.Module:
+    def new_adapter(self) -> nn.Module:
         return ConvObservationAdapter(
             n_channels=self.input_leaf_spec.shape[-3],
             hidden_channels=self.adapter_channels,
-            init=init,
+            init=self.adapter_init,
             device=self.device,
         )
 
@@ -51,15 +49,11 @@ class MatesCnn(Mates):
 
 
 @dataclass
-class MatesCnnConfig(ModelConfig):
-    """Config of :class:`MatesCnn`; yaml: ``conf/model/mates_cnn.yaml``."""
+class MatesCnnConfig(MatesFields):
+    """Config of :class:`MatesCnn`; yaml: ``conf/model/layers/mates_cnn.yaml``."""
 
-    backbone: Dict[str, Any] = MISSING
-    checkpoint: Optional[str] = MISSING
-    train_head: bool = MISSING
+    registry_name = "mates_cnn"
     adapter_channels: int = MISSING
-    adapter_init: str = MISSING
-    lr: Optional[float] = None
 
     @staticmethod
     def associated_class():

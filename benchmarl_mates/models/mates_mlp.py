@@ -2,14 +2,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, MISSING
-from typing import Any, Dict, Optional, Sequence, Type
+from typing import Sequence, Type
 
 from torch import nn
 
-from benchmarl.models.common import ModelConfig
-
-from benchmarl_mates.models.mates import Mates
 from benchmarl_mates.models.adapter import ObservationAdapter
+from benchmarl_mates.models.mates import Mates, MatesFields
 
 
 class MatesMlp(Mates):
@@ -33,14 +31,14 @@ class MatesMlp(Mates):
         self.adapter_activation_class = adapter_activation_class
         super().__init__(**kwargs)
 
-    def _build_adapter(self, init: str) -> nn.Module:
+    def new_adapter(self) -> nn.Module:
         return ObservationAdapter(
             n_features=sum(self.feature_sizes),
             n_agents=self.n_agents,
             share_params=self.share_params,
             num_cells=self.adapter_num_cells,
             activation_class=self.adapter_activation_class,
-            init=init,
+            init=self.adapter_init,
             device=self.device,
         )
 
@@ -52,22 +50,18 @@ class MatesMlp(Mates):
                 raise ValueError(
                     f"MatesMlp maps flat per-agent feature vectors of shape (n_agents, d); "
                     f"input {key} has shape {tuple(shape)}. Image observations need "
-                    "MatesCnn (model=mates_cnn); other layouts need flattening in the task."
+                    "MatesCnn (model=layers/mates_cnn, or model=mates, which picks it); other "
+                    "layouts need flattening in the task."
                 )
 
 
 @dataclass
-class MatesMlpConfig(ModelConfig):
-    """Config of :class:`MatesMlp`; yaml: ``conf/model/mates.yaml``."""
+class MatesMlpConfig(MatesFields):
+    """Config of :class:`MatesMlp`; yaml: ``conf/model/layers/mates_mlp.yaml``."""
 
-    backbone: Dict[str, Any] = MISSING
-    checkpoint: Optional[str] = MISSING
-    train_head: bool = MISSING
+    registry_name = "mates_mlp"
     adapter_num_cells: Sequence[int] = MISSING
     adapter_activation_class: Type[nn.Module] = MISSING
-    adapter_init: str = MISSING
-    lr: Optional[float] = None
-    q_slot: Optional[int] = None
 
     @staticmethod
     def associated_class():

@@ -9,14 +9,16 @@ parameters, not two encoders.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, MISSING
 from typing import List
 
 import torch
 from tensordict import TensorDictBase
 from torch import nn
 
-from benchmarl.models.common import Model, ModelConfig
+from benchmarl.models.common import Model
+
+from benchmarl_mates.models.package_config import PackageModelConfig
 
 
 class ResidualBlock(nn.Module):
@@ -81,11 +83,12 @@ class PogemaResNet(Model):
 
 
 @dataclass
-class PogemaResNetConfig(ModelConfig):
-    """Config of :class:`PogemaResNet`; yaml: ``conf/model/pogema_resnet.yaml``."""
+class PogemaResNetConfig(PackageModelConfig):
+    """Config of :class:`PogemaResNet`; yaml: ``conf/model/layers/pogema_resnet.yaml``."""
 
-    num_channels: int = 64
-    num_res_blocks: int = 1
+    registry_name = "pogema_resnet"
+    num_channels: int = MISSING
+    num_res_blocks: int = MISSING
 
     @staticmethod
     def associated_class():

@@ -1,20 +1,23 @@
-"""VMAS Discovery with the agent lidar on (31 features), as in the paper.
+"""The VMAS tasks of the paper: their single-agent counterparts and solo network, and
+Discovery with the agent lidar on (31 features).
 
 BenchMARL's ``vmas/discovery`` config has no ``use_agent_lidar`` field (and its type check
-rejects one), so this is a task of its own: ``task=vmas/discovery_lidar``.
+rejects one), so Discovery as in the paper is a task of its own: ``task=vmas/discovery_lidar``.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, MISSING
-from typing import Callable, Optional
+from typing import Any, Callable, Dict, Optional
 
 from torchrl.envs import EnvBase
 
 from benchmarl.environments import VmasTask
 from benchmarl.environments.vmas.common import VmasClass
+from benchmarl.models import MlpConfig
 from benchmarl.utils import DEVICE_TYPING
 
 from benchmarl_mates.tasks.common import PackageTask
+from benchmarl_mates.tasks.profile import TaskProfile
 
 
 class VmasDiscoveryLidarClass(VmasClass):
@@ -42,6 +45,36 @@ class MatesVmasTask(PackageTask):
     def associated_class():
         return VmasDiscoveryLidarClass
 
+
+def benchmarl_mlp() -> Dict[str, Any]:
+    """BenchMARL's ``layers/mlp`` (MLP [256, 256], Tanh): the paper's VMAS solo network."""
+    return {"name": "mlp", **MlpConfig._load_from_yaml("mlp")}
+
+
+def navigation_counterpart(config: Dict[str, Any]) -> Dict[str, Any]:
+    """Same 18 features (position, velocity, relative goal, 12 agent-lidar rays that read
+    nothing when alone); one agent, its own goal."""
+    if config.get("observe_all_goals"):
+        raise ValueError(
+            "vmas/navigation with observe_all_goals=True observes every agent's goal, so "
+            "its observation grows with the team and has no single-agent counterpart of "
+            "the same format: set task.observe_all_goals=False."
+        )
+    return {**config, "n_agents": 1, "agents_with_same_goal": 1, "split_goals": False}
+
+
+def discovery_counterpart(config: Dict[str, Any]) -> Dict[str, Any]:
+    """One agent can only ever cover a target alone: ``agents_per_target=1``."""
+    return {**config, "n_agents": 1, "agents_per_target": 1}
+
+
+NAVIGATION_PROFILE = TaskProfile(counterpart=navigation_counterpart, solo_network=benchmarl_mlp)
+DISCOVERY_LIDAR_PROFILE = TaskProfile(counterpart=discovery_counterpart, solo_network=benchmarl_mlp)
+DISCOVERY_HINT = (
+    "BenchMARL's vmas/discovery has the agent lidar off (19 features), so N_i is empty "
+    "and MATES has nothing to adapt to; use task=vmas/discovery_lidar (31 features, "
+    "as in the paper)."
+)
 
 
 @dataclass

@@ -1,4 +1,6 @@
-# MATES-NH actor: identical to MATES' (the variants differ in the critic's value head).
+# MATES-NH: MATES' actor; critic: critic_for/mates_nh (value head frozen).
 defaults:
-  - /model/mates@_here_
+  - layers/mates@_here_
   - _self_
+  - override /model@_global_.critic_model: critic_for/mates_nh
+  - override /experiment@_global_.experiment: mates

@@ -1,6 +1,6 @@
 # Solo baseline: the frozen solo actor on every agent, no adapter, nothing trained.
-name: frozen_backbone
-# The task's solo network (see model/mates.yaml)
-backbone: ${mates_backbone:}
-checkpoint: ${oc.select:solo.checkpoint,null}
-train_head: False
+defaults:
+  - layers/frozen_backbone@_here_
+  - _self_
+  - override /model@_global_.critic_model: critic_for/solo
+  - override /experiment@_global_.experiment: mates

@@ -1,13 +1,15 @@
-"""``task=pogema/lifelong``: the batched POGEMA env as a BenchMARL task.
+"""``task=pogema/lifelong``: the batched POGEMA env as a BenchMARL task, and its profile.
 
 Throughput (goals reached per step, all agents together) is logged in BenchMARL's
-evaluation logs as ``eval/agents/throughput`` by :class:`ThroughputLogger`, attached by
-MATES' algorithms (BenchMARL's run passes no callbacks; see :func:`attach_task_callbacks`).
+evaluation logs as ``eval/agents/throughput`` by :class:`ThroughputLogger`, which MATES'
+algorithms attach from the task's profile (BenchMARL's run passes no callbacks).
+The single-agent counterpart is the same maps with one agent; the solo network is the
+Follower ResNet (``conf/model/layers/pogema_resnet.yaml``).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, MISSING
-from typing import Callable, Dict, List, Optional
+from typing import Any, Callable, Dict, List, Optional
 
 import torch
 from tensordict import TensorDictBase
@@ -16,10 +18,12 @@ from torchrl.envs import EnvBase
 
 from benchmarl.environments.common import TaskClass
 from benchmarl.experiment.callback import Callback
-from benchmarl.utils import DEVICE_TYPING
+from benchmarl.utils import _read_yaml_config, DEVICE_TYPING
 
+from benchmarl_mates.conf_dir import CONF_DIR
 from benchmarl_mates.tasks.common import PackageTask
 from benchmarl_mates.tasks.pogema.env import PogemaLifelongEnv
+from benchmarl_mates.tasks.profile import TaskProfile
 
 
 def throughput(rollout: TensorDictBase) -> torch.Tensor:
@@ -102,16 +106,21 @@ class PogemaTask(PackageTask):
         return PogemaClass
 
 
+def follower_resnet() -> Dict[str, Any]:
+    """The Follower ResNet's model config dict (``model=layers/pogema_resnet``)."""
+    return _read_yaml_config(str(CONF_DIR / "model" / "layers" / "pogema_resnet.yaml"))
 
-def attach_task_callbacks(experiment) -> None:
-    """Adds the evaluation callbacks a task of this package needs (throughput for POGEMA)
-    to ``experiment``: ``benchmarl.run`` passes none, so MATES' algorithms call this."""
-    if isinstance(experiment.task, PogemaClass) and not any(
-        isinstance(c, ThroughputLogger) for c in experiment.callbacks
-    ):
-        callback = ThroughputLogger()
-        callback.experiment = experiment
-        experiment.callbacks = [*experiment.callbacks, callback]
+
+def lifelong_counterpart(config: Dict[str, Any]) -> Dict[str, Any]:
+    """Same maps and observation format; channel 1 then shows only the agent itself."""
+    return {**config, "num_agents": 1}
+
+
+LIFELONG_PROFILE = TaskProfile(
+    counterpart=lifelong_counterpart,
+    solo_network=follower_resnet,
+    callbacks=lambda: [ThroughputLogger()],
+)
 
 
 @dataclass

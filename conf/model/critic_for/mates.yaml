@@ -1,8 +1,9 @@
-# MATES critic: V_solo(C_V(o)), its own adapter; the value head (last Linear) trains.
+# MATES critic: V_solo(C_V(o)) (Q_solo(C_Q(o, a)) under ISAC), its own adapter; the value
+# head (last Linear) trains.
 defaults:
-  - /model/mates@_here_
+  - /model/layers/mates@_here_
   - _self_
 
-train_head: True
+train_head: true
 adapter_init: ${model.adapter_init}
 lr: ${model.lr}

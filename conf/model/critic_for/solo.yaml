@@ -1,4 +1,4 @@
 # Solo baseline: the frozen solo critic.
 defaults:
-  - /model/solo@_here_
+  - /model/layers/frozen_backbone@_here_
   - _self_

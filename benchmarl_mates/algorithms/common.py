@@ -1,0 +1,140 @@
+"""What MATES' algorithms add to BenchMARL's, whatever the loss: models prepared before they
+are built, and only trainable tensors in the optimizers.
+
+Prepared (when the algorithm is built, before any model): every model config that holds
+the solo network (:class:`~benchmarl_mates.models.roles.SoloBackedConfig`) gets the task's
+solo network as ``backbone`` if it has none, and the solo checkpoint if it loads one and
+has none: ``solo.checkpoint`` if given, else the solo phase's (trained now or reused from
+the cache). The random state is restored afterwards, so the models are initialised the
+same whether the solo phase trained or came from the cache. The task's metric callbacks
+are attached (``benchmarl.run`` passes none).
+
+Optimizers: BenchMARL hands every loss parameter to Adam, frozen ones included; these
+algorithms hand over only those with ``requires_grad``, at the model config's ``lr``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import random
+from contextlib import contextmanager
+from typing import Dict, Iterable, List, Optional
+
+import numpy as np
+import torch
+
+from benchmarl_mates.accounting import report_parameters
+from benchmarl_mates.models.roles import SoloBackedConfig
+from benchmarl_mates.prerequisites.solo import solo_phase, SoloSettings
+from benchmarl_mates.tasks.profile import task_name
+from benchmarl_mates.tasks.registry import PROFILES, profile_of
+
+
+@contextmanager
+def preserved_random_state():
+    """Restores Python's, NumPy's and torch's random state on exit."""
+    states = random.getstate(), np.random.get_state(), torch.random.get_rng_state()
+    cuda = torch.cuda.get_rng_state_all() if torch.cuda.is_available() else None
+    try:
+        yield
+    finally:
+        random.setstate(states[0])
+        np.random.set_state(states[1])
+        torch.random.set_rng_state(states[2])
+        if cuda is not None:
+            torch.cuda.set_rng_state_all(cuda)
+
+
+def model_lr(model_config) -> Optional[float]:
+    """The model config's own learning rate (this package's models have one), else ``None``."""
+    return getattr(model_config, "lr", None)
+
+
+def trainable_param_groups(
+    parameters: Dict[str, Iterable[torch.Tensor]], lrs: Dict[str, Optional[float]]
+) -> Dict[str, List[Dict]]:
+    """BenchMARL's ``{loss name: parameters}`` -> ``{loss name: [one Adam param group]}`` of
+    the trainable tensors, with the loss's ``lr`` where one is set.
+
+    A loss with nothing to train (e.g. the Solo baseline's) is dropped: it gets no
+    optimizer, which BenchMARL's update loop allows."""
+    groups = {}
+    for name, params in parameters.items():
+        group = {"params": [p for p in params if p.requires_grad]}
+        if lrs.get(name) is not None:
+            group["lr"] = lrs[name]
+        if group["params"]:
+            groups[name] = [group]
+    return groups
+
+
+class MatesAlgorithm:
+    """Mixin, before a BenchMARL algorithm in the bases: ``class MatesIppo(MatesAlgorithm, Ippo)``.
+
+    Subclasses name their actor and critic losses (``actor_loss``, ``critic_loss``), whose
+    optimizers take the actor's and the critic's model ``lr``.
+    """
+
+    actor_loss: str
+    critic_loss: str
+
+    def __init__(self, solo: Dict, **kwargs):
+        super().__init__(**kwargs)
+        self.solo = SoloSettings(**solo)
+        name = task_name(self.experiment.task)
+        self._prepare_models(name)
+        if name in PROFILES:
+            self._attach_callbacks(profile_of(name).callbacks())
+
+    def _solo_backed(self) -> List[SoloBackedConfig]:
+        configs = (self.model_config, self.critic_model_config)
+        return [c for c in configs if isinstance(c, SoloBackedConfig)]
+
+    def _prepare_models(self, task: str) -> None:
+        backed = self._solo_backed()
+        for config in backed:
+            if config.backbone is None:
+                config.backbone = profile_of(task).solo_network()
+        loading = [c for c in backed if c.needs_solo_checkpoint() and c.checkpoint is None]
+        if not loading:
+            return
+        checkpoint = self.solo.checkpoint or None  # solo.checkpoint= (empty) means: train
+        if checkpoint is None:
+            with preserved_random_state():
+                checkpoint = str(self._solo_phase(task).checkpoint())
+        for config in loading:
+            config.checkpoint = checkpoint
+
+    def _solo_phase(self, task: str):
+        def network(config) -> Dict:
+            if isinstance(config, SoloBackedConfig):
+                return config.backbone
+            return profile_of(task).solo_network()
+
+        experiment = self.experiment
+        return solo_phase(
+            task_name=task,
+            task_config=experiment.task.config,
+            # the same algorithm, with nothing of its own to prepare
+            algorithm_config=dataclasses.replace(experiment.algorithm_config, solo={}),
+            actor=network(self.model_config),
+            critic=network(self.critic_model_config),
+            experiment_config=experiment.config,
+            seed=experiment.seed,
+            settings=self.solo,
+        )
+
+    def _attach_callbacks(self, callbacks) -> None:
+        present = {type(c) for c in self.experiment.callbacks}
+        for callback in callbacks:
+            if type(callback) not in present:
+                callback.experiment = self.experiment
+                self.experiment.callbacks = [*self.experiment.callbacks, callback]
+
+    def _get_parameters(self, group: str, loss) -> Dict[str, Iterable]:
+        parameters = super()._get_parameters(group, loss)
+        report_parameters(group, loss)
+        lrs = {
+            self.actor_loss: model_lr(self.model_config),
+            self.critic_loss: model_lr(self.critic_model_config),
+        }
+        return trainable_param_groups(parameters, lrs)

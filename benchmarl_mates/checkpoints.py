@@ -1,0 +1,177 @@
+"""Reading BenchMARL checkpoints: the tensors of one trained network, copied into another.
+
+A BenchMARL checkpoint (``checkpoints/checkpoint_<frames>.pt``) stores, per agent group,
+the loss module's state dict: ``loss_<group>`` with the actor under
+``actor_network_params.*`` and the critic under ``critic_network_params.*`` (IPPO) or
+``qvalue_network_params.*`` (SAC-style, one slot per Q-network on a leading dim).
+Tensors are matched to the receiving parameters by name suffix, so the wrapping modules
+around the network (probabilistic actor, extractors) do not matter.
+
+Files are read with ``torch.load(weights_only=True)``: a checkpoint is user data, and
+one that needs the full unpickler (so could run code) is refused, not executed.
+"""
+from __future__ import annotations
+
+import pickle
+from functools import lru_cache
+from pathlib import Path
+from typing import Dict, Iterable, Optional, Sequence, Tuple
+
+import torch
+
+#: Where each network of an experiment lives inside its loss state dict.
+NETWORK_PREFIXES = {
+    "actor": ("actor_network_params.",),
+    "critic": ("critic_network_params.", "qvalue_network_params.", "value_network_params."),
+}
+
+
+class CheckpointError(ValueError):
+    """A checkpoint does not fit the model it is loaded into; the message names the fix."""
+
+
+@lru_cache(maxsize=8)
+def _load(path: str, mtime: float) -> dict:
+    try:
+        return torch.load(path, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as error:
+        raise CheckpointError(
+            f"{path} cannot be read as plain tensors (torch.load weights_only=True refused "
+            f"it: {str(error).splitlines()[0]}). It is not loaded, because reading it would "
+            "run code from the file: point at a BenchMARL checkpoints/checkpoint_<frames>.pt."
+        ) from None
+    except (RuntimeError, EOFError, OSError) as error:
+        raise CheckpointError(
+            f"{path} is not a readable checkpoint ({type(error).__name__}: "
+            f"{str(error).splitlines()[0] if str(error) else 'truncated'}): delete it and "
+            "train again, or point at another checkpoint."
+        ) from None
+
+
+def load_checkpoint(checkpoint: str | Path) -> dict:
+    """The checkpoint's state dict, read without executing code (cached per file version)."""
+    path = Path(checkpoint).expanduser()
+    if not path.is_file():
+        raise CheckpointError(
+            f"Checkpoint not found: {path}. Leave solo.checkpoint unset to train the solo "
+            "phase, or point it at a BenchMARL checkpoints/checkpoint_<frames>.pt of the "
+            "single-agent experiment."
+        )
+    return _load(str(path), path.stat().st_mtime)
+
+
+def network_state(
+    checkpoint: str | Path, group: str, network: str, slot: Optional[int] = None
+) -> Dict[str, torch.Tensor]:
+    """``{name inside the network: tensor}`` of ``network`` ("actor" or "critic").
+
+    ``slot`` picks one Q-network of a loss that stacks several on a leading dim.
+    """
+    state = load_checkpoint(checkpoint)
+    losses = sorted(k for k in state if isinstance(k, str) and k.startswith("loss_"))
+    if not losses:
+        raise CheckpointError(
+            f"{checkpoint} is not a BenchMARL experiment checkpoint (no 'loss_<group>' entry)."
+        )
+    if f"loss_{group}" not in state:
+        raise CheckpointError(
+            f"Checkpoint {checkpoint} has no agent group '{group}' (it has "
+            f"{[k[len('loss_'):] for k in losses]}): the experiment must use the same group "
+            "name as this task."
+        )
+    loss_state = state[f"loss_{group}"]
+    for prefix in NETWORK_PREFIXES[network]:
+        tensors = {
+            key[len(prefix):]: value
+            for key, value in loss_state.items()
+            if key.startswith(prefix)
+            and isinstance(value, torch.Tensor)
+            and not key[len(prefix):].startswith("__")
+        }
+        if tensors:
+            break
+    else:
+        raise CheckpointError(
+            f"Checkpoint {checkpoint} has no {network} network in loss_{group} "
+            f"(looked for {NETWORK_PREFIXES[network]})."
+        )
+    if slot is not None:
+        tensors = {key: value[slot] for key, value in tensors.items()}
+    return tensors
+
+
+def _match(name: str, source_keys) -> str:
+    matches = [k for k in source_keys if k == name or k.endswith("." + name)]
+    if len(matches) != 1:
+        raise CheckpointError(
+            f"Tensor '{name}' matches {len(matches)} tensors of the checkpoint "
+            f"({matches or sorted(source_keys)}): the checkpoint's network and the model "
+            "config must be the same architecture."
+        )
+    return matches[0]
+
+
+def widened_columns(
+    solo: torch.Tensor, shape: torch.Size, input_sizes: Sequence[int]
+) -> Optional[torch.Tensor]:
+    """A first-layer weight ``solo`` ``(out, d_solo)`` widened to ``shape`` ``(out, d)``.
+
+    The layer reads its input keys concatenated (``input_sizes``, e.g. observation then
+    action). The first key, the observation ``(o_i, N_i)``, is taken to have gained
+    ``d - d_solo`` trailing features (N_i); the other keys keep their size. Its solo
+    columns are copied, the new columns are zero, so the layer computes the solo function
+    of o_i at the start. ``None`` where ``solo`` cannot be widened into ``shape`` so.
+    """
+    grown = shape[-1] - solo.shape[-1]
+    if solo.dim() < 2 or solo.shape[:-1] != shape[:-1] or grown <= 0:
+        return None
+    first = input_sizes[0] - grown  # the observation's solo width
+    if first <= 0 or sum(input_sizes) != shape[-1]:
+        return None
+    wide = solo.new_zeros(shape)
+    wide[..., :first] = solo[..., :first]
+    wide[..., input_sizes[0]:] = solo[..., first:]
+    return wide
+
+
+@torch.no_grad()
+def copy_tensors(
+    named_params: Iterable[Tuple[str, torch.Tensor]],
+    source: Dict[str, torch.Tensor],
+    where: str,
+    widen_input_sizes: Optional[Sequence[int]] = None,
+) -> None:
+    """Copies ``source`` (a trained network's tensors) into ``named_params``.
+
+    Every parameter must find exactly one source tensor of the same shape (a source
+    tensor with a leading dim of 1 is broadcast to per-agent parameters), and every source
+    tensor must be used: anything else raises :class:`CheckpointError` naming both sides
+    (``where`` says which network of which checkpoint). With ``widen_input_sizes`` (the
+    sizes of the input keys), a first-layer weight narrower than its parameter is widened
+    by :func:`widened_columns` (full fine-tuning on a wider observation).
+    """
+    used = set()
+    for name, param in named_params:
+        key = _match(name, source.keys())
+        value = source[key]
+        if value.shape != param.shape:
+            if value.shape[:1] == (1,) and value.shape[1:] == param.shape[1:]:
+                value = value.expand_as(param)
+            elif widen_input_sizes is not None and widened_columns(value, param.shape, widen_input_sizes) is not None:
+                value = widened_columns(value, param.shape, widen_input_sizes)
+            else:
+                raise CheckpointError(
+                    f"Shape mismatch: tensor '{name}' is {tuple(param.shape)} but tensor "
+                    f"'{key}' of {where} is {tuple(value.shape)}. The checkpoint was trained "
+                    "on a different observation or action format (e.g. another lidar ray "
+                    "count, or another algorithm): retrain the solo phase on this task's "
+                    "single-agent counterpart with this algorithm."
+                )
+        param.copy_(value)
+        used.add(key)
+    unused = sorted(set(source) - used)
+    if unused:
+        raise CheckpointError(
+            f"Tensors {unused} of {where} have no place in the model: the model config "
+            "must be the checkpoint network's architecture."
+        )

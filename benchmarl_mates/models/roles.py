@@ -1,0 +1,82 @@
+"""What a parameter is for, by name: every model of this package says what it holds.
+
+A model class of this package implements ``parameter_roles()`` (``{parameter name inside
+the model: role}``); accounting, the tests and ISAC's Q-slot transfer ask it instead of
+matching names. A model that carries a solo network also lists it in
+``solo_networks()`` (``[(name prefix inside the model, SoloNetwork)]``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, MISSING
+from typing import Any, Dict, List, Optional, Tuple
+
+from torch import nn
+
+from benchmarl_mates.models.package_config import PackageModelConfig
+
+#: Trainable C_phi (and, for adapter-only, the adapter architecture trained alone).
+ADAPTER = "adapter"
+#: The frozen solo critic's last layer, trained under MATES.
+VALUE_HEAD = "value_head"
+#: Frozen: solo weights (or the frozen random backbone), never updated.
+FROZEN = "frozen"
+#: Solo weights, trained (full fine-tuning).
+FINETUNED = "finetuned"
+#: A head trained from scratch (adapter-only on images).
+HEAD = "head"
+
+
+@dataclass
+class SoloBackedConfig(PackageModelConfig):
+    """Base of the configs whose model holds the solo network (MATES, Solo, fine-tuning).
+
+    ``backbone`` (the solo network's model config dict) set to ``None`` is the task's solo
+    network; ``checkpoint`` set to ``None`` is the solo phase's. MATES' algorithms fill both
+    in before the models are built (:meth:`needs_solo_checkpoint` says whether the solo
+    phase must run). ``q_slot`` picks one Q-network of a multi-Q solo critic; ``lr`` is the
+    learning rate of this model's trainable tensors (``None``: ``experiment.lr``).
+    """
+
+    backbone: Optional[Dict[str, Any]] = MISSING
+    checkpoint: Optional[str] = MISSING
+    random_backbone: bool = MISSING
+    q_slot: Optional[int] = MISSING
+    lr: Optional[float] = MISSING
+
+    def needs_solo_checkpoint(self) -> bool:
+        """Whether this model loads solo weights (not so for the frozen random backbone)."""
+        return not self.random_backbone
+
+
+class RoleModel:
+    """Mixin of this package's models: they say what each of their parameters is for."""
+
+    def parameter_roles(self) -> Dict[str, str]:
+        """``{parameter name inside this model: role}`` for every parameter."""
+        raise NotImplementedError
+
+    def solo_networks(self) -> List[Tuple[str, Any]]:
+        """``[(name prefix inside this model, SoloNetwork)]``: where solo weights go."""
+        return []
+
+
+def _within(path: str, parent: str) -> bool:
+    return parent == "" or path == parent or path.startswith(f"{parent}.")
+
+
+def role_models(module: nn.Module) -> List[Tuple[str, RoleModel]]:
+    """The outermost :class:`RoleModel` s inside ``module``, with their module paths."""
+    found: List[Tuple[str, RoleModel]] = []
+    for path, child in module.named_modules():
+        if isinstance(child, RoleModel) and not any(_within(path, p) for p, _ in found):
+            found.append((path, child))
+    return found
+
+
+def network_roles(module: nn.Module) -> Dict[str, str]:
+    """``{parameter name inside module: role}`` for the parameters of its role models."""
+    return {
+        f"{path}.{name}" if path else name: role
+        for path, model in role_models(module)
+        for name, role in model.parameter_roles().items()
+    }

@@ -1,0 +1,194 @@
+"""The solo network inside a multi-agent model: built from its BenchMARL model config and
+loaded from the solo checkpoint. :class:`FrozenBackbone` freezes it (MATES, Solo, the
+frozen random backbone); :class:`FineTuned` trains all of it (full fine-tuning).
+
+Shapes: the wrapped model's own (e.g. ``(*batch, n_agents, d) -> (*batch, n_agents, out)``).
+Frozen tensors have ``requires_grad=False``, so MATES' algorithms keep them out of the
+optimizers; gradients still flow through them to whatever produced their input.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, MISSING
+from typing import Any, Dict, Iterable, List, Optional, Tuple
+
+import torch
+from tensordict import TensorDictBase
+from torch import nn
+
+from benchmarl.models import model_config_registry
+from benchmarl.models.common import Model, ModelConfig, parse_model_config
+
+from benchmarl_mates.checkpoints import copy_tensors, network_state
+from benchmarl_mates.models.roles import FINETUNED, FROZEN, RoleModel, SoloBackedConfig, VALUE_HEAD
+
+
+def model_config_from_dict(config: Dict[str, Any]) -> ModelConfig:
+    """Builds a registered BenchMARL ``ModelConfig`` from its yaml/dict form (with ``name``)."""
+    config = dict(config)
+    name = config.get("name")
+    if name not in model_config_registry:
+        raise ValueError(
+            f"Backbone model '{name}' is not in BenchMARL's model registry "
+            f"({sorted(model_config_registry)})."
+        )
+    return model_config_registry[name](**parse_model_config(config))
+
+
+def last_layer_names(names: Iterable[str]) -> List[str]:
+    """The names, among parameter ``names`` in module order, of the last layer's
+    parameters (those sharing the last name's prefix)."""
+    names = list(names)
+    prefix = names[-1].rsplit(".", 1)[0]
+    return [name for name in names if name.rsplit(".", 1)[0] == prefix]
+
+
+def head_parameter_names(module: nn.Module) -> List[str]:
+    """Names of the last layer's parameters of ``module``."""
+    return last_layer_names(name for name, _ in module.named_parameters())
+
+
+class SoloNetwork(RoleModel, Model):
+    """``backbone`` (a model config dict) built for these specs as ``self.model``, its
+    weights copied from ``checkpoint`` (a BenchMARL solo checkpoint).
+
+    Args:
+        backbone (dict): the solo network's model config, e.g. BenchMARL's ``layers/mlp``.
+        checkpoint (str): the solo experiment's checkpoint; the actor is read for policies,
+            the critic for critics.
+        random_backbone (bool): keep the random initialisation instead (the frozen random
+            backbone ablation; must be asked for, never a fallback).
+        q_slot (int, optional): which Q-network of a multi-Q solo critic to load.
+        lr (float, optional): read by MATES' algorithms, not by the model.
+    """
+
+    #: Accept a solo first layer narrower than this model's input (full fine-tuning).
+    widen_inputs = False
+
+    def __init__(
+        self,
+        backbone: Optional[Dict[str, Any]],
+        checkpoint: Optional[str],
+        random_backbone: bool,
+        q_slot: Optional[int],
+        lr: Optional[float],
+        **kwargs,
+    ):
+        super().__init__(**kwargs)
+        role = "critic" if self.is_critic else "actor"
+        if backbone is None:
+            raise ValueError(
+                f"{type(self).__name__} for group '{self.agent_group}' ({role}) has no "
+                "backbone: MATES' algorithms (algorithm=ippo|isac with this package's models) "
+                "fill in the task's solo network; elsewhere set backbone to its model config."
+            )
+        config = model_config_from_dict(backbone)
+        config.is_critic = self.is_critic
+        self.model = config.get_model(
+            input_spec=self.input_spec,
+            output_spec=self.output_spec,
+            agent_group=self.agent_group,
+            input_has_agent_dim=self.input_has_agent_dim,
+            n_agents=self.n_agents,
+            centralised=self.centralised,
+            share_params=self.share_params,
+            device=self.device,
+            action_spec=self.action_spec,
+            model_index=self.model_index,
+        )
+        self.in_keys = self.model.in_keys
+        self.out_keys = self.model.out_keys
+        self.checkpoint = checkpoint
+        if checkpoint is not None:
+            self.load_solo(self.model.named_parameters(), slot=q_slot)
+        elif not random_backbone:
+            raise ValueError(
+                f"{type(self).__name__} for group '{self.agent_group}' ({role}) has no solo "
+                "checkpoint. Set solo.checkpoint (Hydra) / checkpoint (Python) to the solo "
+                "experiment's checkpoint, or use a MATES algorithm (algorithm=ippo|isac with "
+                "this package's models), which runs the solo phase; random_backbone=True is "
+                "only for the frozen-random-backbone ablation."
+            )
+
+    def load_solo(
+        self, named_params: Iterable[Tuple[str, torch.Tensor]], slot: Optional[int] = None
+    ) -> None:
+        """Copies the solo network (Q-network ``slot``) into ``named_params`` (names as
+        inside ``self.model``), with this model's checks (see ``checkpoints.copy_tensors``)."""
+        network = "critic" if self.is_critic else "actor"
+        copy_tensors(
+            named_params,
+            network_state(self.checkpoint, self.agent_group, network, slot),
+            where=f"the solo {network} in {self.checkpoint}",
+            widen_input_sizes=(
+                [self.input_spec[key].shape[-1] for key in self.in_keys]
+                if self.widen_inputs
+                else None
+            ),
+        )
+
+    def solo_networks(self) -> List[Tuple[str, "SoloNetwork"]]:
+        return [("", self)]
+
+    def _forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        return self.model(tensordict)
+
+
+class FrozenBackbone(SoloNetwork):
+    """The solo network, frozen; with ``train_head`` its last layer (MATES' value head)
+    stays trainable.
+
+    Args:
+        train_head (bool): keep the last layer trainable.
+        **kwargs: see :class:`SoloNetwork`.
+    """
+
+    def __init__(self, train_head: bool, **kwargs):
+        super().__init__(**kwargs)
+        self.head = head_parameter_names(self.model) if train_head else []
+        for name, param in self.model.named_parameters():
+            param.requires_grad_(name in self.head)
+
+    def parameter_roles(self) -> Dict[str, str]:
+        return {
+            f"model.{name}": VALUE_HEAD if name in self.head else FROZEN
+            for name, _ in self.model.named_parameters()
+        }
+
+
+class FineTuned(SoloNetwork):
+    """The solo network, all of it trainable from the solo weights (full fine-tuning).
+
+    Where the multi-agent observation is wider than the solo one, the first layer gets
+    zero columns for the new trailing features (``checkpoints.widened_columns``), so the
+    network computes the solo function at the start.
+    """
+
+    widen_inputs = True
+
+    def parameter_roles(self) -> Dict[str, str]:
+        return {f"model.{name}": FINETUNED for name, _ in self.model.named_parameters()}
+
+
+@dataclass
+class FrozenBackboneConfig(SoloBackedConfig):
+    """Config of :class:`FrozenBackbone` (``model=solo``; the random policy's critic);
+    yaml: ``conf/model/layers/frozen_backbone.yaml``."""
+
+    registry_name = "frozen_backbone"
+    train_head: bool = MISSING
+
+    @staticmethod
+    def associated_class():
+        return FrozenBackbone
+
+
+@dataclass
+class FineTuneConfig(SoloBackedConfig):
+    """Config of :class:`FineTuned` (``model=finetune``); yaml:
+    ``conf/model/layers/finetune.yaml``."""
+
+    registry_name = "finetune"
+
+    @staticmethod
+    def associated_class():
+        return FineTuned

@@ -1,0 +1,1 @@
+"""Prerequisite runs: experiments another run needs (the solo phase), cached."""

@@ -1,0 +1,245 @@
+"""A prerequisite run: a BenchMARL experiment another run needs (MATES' solo phase; the
+expert of an expert-guided baseline), trained once and reused from a cache.
+
+A run is cached under a key made of everything that determines its weights (kind, task
+and task config, algorithm, actor and critic model configs, seed, training settings incl.
+frames). Its folder holds the BenchMARL run and ``run.json``: the checkpoint's path and
+the key fields it was trained with. Writes are atomic (a scratch folder, renamed when
+complete); scratch folders of runs whose process is gone are removed on the next run; a
+corrupt entry is reported with its path and trained again.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import shutil
+from pathlib import Path
+from typing import Any, Dict, Optional
+
+from benchmarl.algorithms import algorithm_config_registry
+from benchmarl.algorithms.common import AlgorithmConfig
+from benchmarl.environments import task_config_registry
+from benchmarl.experiment import Experiment, ExperimentConfig
+
+from benchmarl_mates.models.solo_network import model_config_from_dict
+
+#: Experiment fields that change where and how a run is logged, not its weights.
+_NOT_IN_KEY = {
+    "save_folder", "restore_file", "restore_map_location", "loggers", "render",
+    "create_json", "project_name", "wandb_extra_kwargs", "checkpoint_interval",
+    "checkpoint_at_end", "keep_checkpoints_num", "exclude_buffer_from_checkpoint",
+    "evaluation", "evaluation_interval", "evaluation_episodes",
+    "evaluation_deterministic_actions", "evaluation_static",
+}
+MANIFEST = "run.json"
+CACHE_VARIABLE = "BENCHMARL_MATES_CACHE"
+
+
+def default_cache_dir() -> Path:
+    """``$BENCHMARL_MATES_CACHE`` or ``~/.cache/benchmarl_mates``."""
+    return Path(os.environ.get(CACHE_VARIABLE, "~/.cache/benchmarl_mates")).expanduser()
+
+
+def algorithm_name(config: AlgorithmConfig) -> str:
+    """BenchMARL's registry name of ``config``'s algorithm (MATES variants: their base)."""
+    for name, config_class in algorithm_config_registry.items():
+        if type(config) is config_class:
+            return name
+    for name, config_class in algorithm_config_registry.items():
+        if isinstance(config, config_class):
+            return name
+    raise ValueError(f"{type(config).__name__} is not a registered BenchMARL algorithm")
+
+
+def algorithm_fields(config: AlgorithmConfig) -> Dict[str, Any]:
+    """The fields of ``config`` that BenchMARL's own algorithm config has (a MATES
+    variant's extra fields say how to prepare a run, not how it trains)."""
+    base = algorithm_config_registry[algorithm_name(config)]
+    return {f.name: getattr(config, f.name) for f in dataclasses.fields(base)}
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in sorted(value.items())}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, type):
+        return f"{value.__module__}.{value.__qualname__}"
+    return value
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+@dataclasses.dataclass
+class PrerequisiteRun:
+    """Everything that determines a prerequisite experiment.
+
+    Args:
+        kind: what the run is for ("solo", "expert"); part of the key and the folder name.
+        task_name: the task to train on, "env/task".
+        task_config: its config.
+        algorithm_config: the algorithm (a MATES variant trains as BenchMARL's when nothing
+            is frozen, and handles shared encoders).
+        actor: model config dict of the actor.
+        critic: model config dict of the critic.
+        experiment_config: training settings (frames, lr, batches).
+        seed: the seed.
+        cache_dir: where runs are kept.
+        retrain: train again even if the cache holds the run.
+    """
+
+    kind: str
+    task_name: str
+    task_config: Dict[str, Any]
+    algorithm_config: AlgorithmConfig
+    actor: Dict[str, Any]
+    critic: Dict[str, Any]
+    experiment_config: ExperimentConfig
+    seed: int
+    cache_dir: Path = dataclasses.field(default_factory=default_cache_dir)
+    retrain: bool = False
+
+    def __post_init__(self):
+        frames = self.experiment_config.get_max_n_frames(self.algorithm_config.on_policy())
+        if frames <= 0:
+            raise ValueError(
+                f"The {self.kind} run would train on {frames} frames: set a positive "
+                f"max_n_frames (or max_n_iters) for it (+solo.experiment.max_n_frames=...)."
+            )
+
+    def key_fields(self) -> Dict[str, Any]:
+        experiment = {
+            k: v
+            for k, v in dataclasses.asdict(self.experiment_config).items()
+            if k not in _NOT_IN_KEY
+        }
+        return _plain(
+            {
+                "kind": self.kind,
+                "task": self.task_name,
+                "task_config": self.task_config,
+                "algorithm": algorithm_name(self.algorithm_config),
+                "algorithm_config": algorithm_fields(self.algorithm_config),
+                "actor": self.actor,
+                "critic": self.critic,
+                "experiment": experiment,
+                "seed": self.seed,
+            }
+        )
+
+    def key(self) -> str:
+        fields = self.key_fields()
+        digest = hashlib.sha256(json.dumps(fields, sort_keys=True).encode()).hexdigest()
+        frames = self.experiment_config.get_max_n_frames(self.algorithm_config.on_policy())
+        name = self.task_name.replace("/", "-")
+        return f"{name}_{fields['algorithm']}_seed{self.seed}_frames{frames}_{digest[:12]}"
+
+    @property
+    def folder(self) -> Path:
+        return self.cache_dir / self.kind / self.key()
+
+    def cached_checkpoint(self) -> Optional[Path]:
+        """The cached checkpoint, or ``None`` (not cached, or a corrupt entry: reported)."""
+        manifest = self.folder / MANIFEST
+        if not manifest.is_file():
+            return None
+        try:
+            record = json.loads(manifest.read_text())
+            checkpoint = self.folder / record["checkpoint"]
+        except (ValueError, KeyError, TypeError) as error:
+            print(
+                f"[benchmarl-mates] corrupt {self.kind} cache entry {manifest} "
+                f"({type(error).__name__}): training it again",
+                flush=True,
+            )
+            return None
+        if not checkpoint.is_file():
+            print(
+                f"[benchmarl-mates] {self.kind} cache entry {self.folder} lost its checkpoint "
+                f"{checkpoint.name}: training it again",
+                flush=True,
+            )
+            return None
+        return checkpoint
+
+    def checkpoint(self) -> Path:
+        """The run's checkpoint: reused from the cache, else trained now (and cached)."""
+        cached = None if self.retrain else self.cached_checkpoint()
+        if cached is not None:
+            print(f"[benchmarl-mates] {self.kind} phase reused: {cached}", flush=True)
+            return cached
+        return self.run()
+
+    def _scratch(self) -> Path:
+        """A fresh scratch folder; those of dead processes are removed first."""
+        parent = self.folder.parent
+        try:
+            parent.mkdir(parents=True, exist_ok=True)
+            for stale in parent.glob(f"{self.folder.name}.tmp*"):
+                pid = stale.name.rsplit(".tmp", 1)[1]
+                if not pid.isdigit() or not _process_alive(int(pid)):
+                    shutil.rmtree(stale, ignore_errors=True)
+            scratch = parent / f"{self.folder.name}.tmp{os.getpid()}"
+            shutil.rmtree(scratch, ignore_errors=True)
+            scratch.mkdir()
+        except PermissionError:
+            raise PermissionError(
+                f"The {self.kind} cache {self.cache_dir} is not writable: point "
+                f"{CACHE_VARIABLE} (or solo.cache_dir) at a writable folder."
+            ) from None
+        return scratch
+
+    def run(self) -> Path:
+        """Trains the experiment into a scratch folder, then moves it into the cache."""
+        scratch = self._scratch()
+        print(
+            f"[benchmarl-mates] {self.kind} phase: {algorithm_name(self.algorithm_config)} on "
+            f"{'the single-agent counterpart of ' if self.kind == 'solo' else ''}"
+            f"{self.task_name} -> {self.folder}",
+            flush=True,
+        )
+        try:
+            experiment = Experiment(
+                task=task_config_registry[self.task_name].get_task(self.task_config),
+                algorithm_config=self.algorithm_config,
+                model_config=model_config_from_dict(self.actor),
+                critic_model_config=model_config_from_dict(self.critic),
+                seed=self.seed,
+                config=dataclasses.replace(
+                    self.experiment_config,
+                    save_folder=str(scratch),
+                    checkpoint_at_end=True,
+                    checkpoint_interval=0,
+                    keep_checkpoints_num=1,
+                    restore_file=None,
+                ),
+            )
+            experiment.run()
+            checkpoints = sorted(scratch.glob("*/checkpoints/checkpoint_*.pt"))
+            if len(checkpoints) != 1:
+                raise RuntimeError(
+                    f"the {self.kind} phase left {len(checkpoints)} checkpoints in {scratch}"
+                )
+            manifest = {
+                "checkpoint": str(checkpoints[0].relative_to(scratch)),
+                "key": self.key_fields(),
+            }
+            (scratch / MANIFEST).write_text(json.dumps(manifest, indent=1))
+        except BaseException:
+            shutil.rmtree(scratch, ignore_errors=True)
+            raise
+        shutil.rmtree(self.folder, ignore_errors=True)
+        scratch.rename(self.folder)
+        checkpoint = self.folder / manifest["checkpoint"]
+        print(f"[benchmarl-mates] {self.kind} checkpoint: {checkpoint}", flush=True)
+        return checkpoint

@@ -1,0 +1,35 @@
+"""What MATES needs to know about a task, kept with the task: its single-agent counterpart,
+its default solo network and the callbacks that log its metrics.
+
+Each task module defines its :class:`TaskProfile`; ``tasks/registry.py`` gathers them by
+BenchMARL task name ("env/task"), and algorithms ask it (``profile_of``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable, Dict, List
+
+from benchmarl.environments.common import TaskClass
+from benchmarl.experiment.callback import Callback
+
+
+@dataclass(frozen=True)
+class TaskProfile:
+    """A task's knowledge for MATES.
+
+    Args:
+        counterpart: multi-agent task config -> its single-agent counterpart's config
+            (same observation format, one agent); raises where no counterpart exists.
+        solo_network: the model config dict (with ``name``) of the task's solo network.
+        callbacks: the experiment callbacks that log the task's metrics.
+    """
+
+    counterpart: Callable[[Dict[str, Any]], Dict[str, Any]]
+    solo_network: Callable[[], Dict[str, Any]]
+    callbacks: Callable[[], List[Callback]] = field(default=lambda: [])
+
+
+def task_name(task: TaskClass) -> str:
+    """BenchMARL's registry name ("env/task") of a built task."""
+    return f"{task.env_name()}/{task.name.lower()}"
+

@@ -1,0 +1,29 @@
+"""The tasks MATES knows, by BenchMARL task name ("env/task"): one line per task."""
+from __future__ import annotations
+
+from typing import Dict
+
+from benchmarl_mates.tasks.pogema.task import LIFELONG_PROFILE
+from benchmarl_mates.tasks.profile import TaskProfile
+from benchmarl_mates.tasks.vmas import DISCOVERY_LIDAR_PROFILE, DISCOVERY_HINT, NAVIGATION_PROFILE
+
+PROFILES: Dict[str, TaskProfile] = {
+    "vmas/navigation": NAVIGATION_PROFILE,
+    "vmas/discovery_lidar": DISCOVERY_LIDAR_PROFILE,
+    "pogema/lifelong": LIFELONG_PROFILE,
+}
+
+#: Why a near miss has no profile, and what to use instead.
+HINTS: Dict[str, str] = {"vmas/discovery": DISCOVERY_HINT}
+
+
+def profile_of(name: str) -> TaskProfile:
+    """The profile of task ``name``; a task without one stops here with the fix."""
+    if name in PROFILES:
+        return PROFILES[name]
+    raise ValueError(
+        f"Task '{name}' has no single-agent counterpart in benchmarl_mates (known: "
+        f"{sorted(PROFILES)}). {HINTS.get(name, '')} Otherwise train a solo policy on your "
+        "own single-agent version and pass its checkpoint as solo.checkpoint=<path> "
+        "(and its network as model.backbone)."
+    )

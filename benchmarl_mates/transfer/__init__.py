@@ -1,1 +1,0 @@
-"""transfer of benchmarl-mates."""

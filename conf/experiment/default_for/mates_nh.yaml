@@ -1,2 +1,0 @@
-defaults:
-  - /experiment/mates@_here_

@@ -1,0 +1,10 @@
+# Frozen random backbone: MATES' critic on a frozen random network; adapter and value
+# head train.
+defaults:
+  - /model/layers/mates@_here_
+  - _self_
+
+train_head: true
+random_backbone: true
+adapter_init: ${model.adapter_init}
+lr: ${model.lr}

@@ -1,0 +1,11 @@
+# MATES for image observations: Conv2d(C, 32, 3, p1) -> ReLU -> Conv2d(32, C, 3, p1)
+# before the frozen solo network (fields as in layers/mates.yaml).
+name: mates_cnn
+backbone: null
+checkpoint: null
+train_head: false
+adapter_init: plain
+adapter_channels: 32
+random_backbone: false
+q_slot: null
+lr: null

@@ -1,0 +1,12 @@
+# MATES for flat observations: Linear(d, 64) -> Tanh -> Linear(64, d) before the frozen
+# solo network (fields as in layers/mates.yaml).
+name: mates_mlp
+backbone: null
+checkpoint: null
+train_head: false
+adapter_init: plain
+adapter_num_cells: [64]
+adapter_activation_class: torch.nn.Tanh
+random_backbone: false
+q_slot: null
+lr: null
