@@ -14,21 +14,11 @@ def register() -> None:
     from benchmarl_mates.algorithms.ippo import MatesIppoConfig
     from benchmarl_mates.algorithms.isac import MatesIsacConfig
     from benchmarl_mates.methods import METHODS, variant_node
-    from benchmarl_mates.models.adapter_only import AdapterOnlyConfig
-    from benchmarl_mates.models.mates_auto import MatesConfig
-    from benchmarl_mates.models.mates_cnn import MatesCnnConfig
-    from benchmarl_mates.models.mates_mlp import MatesMlpConfig
-    from benchmarl_mates.models.pogema_resnet import PogemaResNetConfig
-    from benchmarl_mates.models.random_policy import RandomPolicyConfig
-    from benchmarl_mates.models.solo_network import FineTuneConfig, FrozenBackboneConfig
+    from benchmarl_mates.models import package_model_configs
     from benchmarl_mates.tasks.pogema.task import PogemaLifelongTaskConfig, PogemaTask
     from benchmarl_mates.tasks.vmas import DiscoveryLidarTaskConfig, MatesVmasTask
 
-    models = (
-        MatesConfig, MatesMlpConfig, MatesCnnConfig, FrozenBackboneConfig, FineTuneConfig,
-        RandomPolicyConfig, AdapterOnlyConfig, PogemaResNetConfig,
-    )
-    model_config_registry.update({config.registry_name: config for config in models})
+    model_config_registry.update({c.registry_name: c for c in package_model_configs()})
     task_config_registry.update(
         {"vmas/discovery_lidar": MatesVmasTask.DISCOVERY_LIDAR, "pogema/lifelong": PogemaTask.LIFELONG}
     )

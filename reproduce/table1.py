@@ -1,5 +1,6 @@
 """Table I (parameters optimised during multi-agent training), all five columns, from the
-networks really built. Writes reproduce/results/table1.md.
+networks really built, for the paper's three rows and every other model-level method
+(trainable of total, as printed at set-up). Writes reproduce/results/table1.md.
 
     python reproduce/table1.py
 
@@ -21,7 +22,16 @@ TASKS = {
     "Navigation ISAC": ("isac", "vmas/navigation", []),
     "Discovery ISAC": ("isac", "vmas/discovery_lidar", []),
 }
-METHODS = {"Classic MARL": "layers/mlp", "MATES": "mates", "MATES-NH": "mates_nh"}
+METHODS = {
+    "Classic MARL": "layers/mlp",
+    "MATES": "mates",
+    "MATES-NH": "mates_nh",
+    "Solo": "solo",
+    "Full fine-tuning": "finetune",
+    "Random policy": "random",
+    "Adapter-only": "adapter_only",
+    "Frozen random backbone": "frozen_random",
+}
 PAPER = {
     "Classic MARL": [121_542, 142_602, 149_258, 214_538, 224_522],
     "MATES": [8_931, 5_029, 8_383, 8_189, 13_220],
@@ -29,7 +39,7 @@ PAPER = {
 }
 
 
-def trainable(method: str, column: str, folder: str) -> int:
+def counts(method: str, column: str, folder: str):
     algorithm, task, extra = TASKS[column]
     model = METHODS[method]
     if task.startswith("pogema/") and model == "layers/mlp":
@@ -38,18 +48,23 @@ def trainable(method: str, column: str, folder: str) -> int:
         [f"algorithm={algorithm}", f"model={model}", f"task={task}", "experiment=ci",
          f"experiment.save_folder={folder}", *extra]
     )
-    return experiment_parameter_counts(experiment)["agents"].trainable
+    return experiment_parameter_counts(experiment)["agents"]
 
 
 def main():
     folder = tempfile.mkdtemp(prefix="mates_table1_")
-    counts = {(m, t): trainable(m, t, folder) for m in METHODS for t in TASKS}
-    lines = ["| Method | " + " | ".join(TASKS) + " |", "|---|" + "---|" * len(TASKS)]
-    for method in METHODS:
+    built = {(m, t): counts(m, t, folder) for m in METHODS for t in TASKS}
+    header = ["| Method | " + " | ".join(TASKS) + " |", "|---|" + "---|" * len(TASKS)]
+    lines = list(header)
+    for method in PAPER:
         cells = []
         for column, paper in zip(TASKS, PAPER[method]):
-            ours, classic = counts[method, column], counts["Classic MARL", column]
+            ours, classic = built[method, column].trainable, built["Classic MARL", column].trainable
             cells.append(f"{ours:,} ({100 * ours / classic:.1f}%), paper {paper:,}")
+        lines.append(f"| {method} | " + " | ".join(cells) + " |")
+    lines += ["", "Trainable of total, every model-level method:", "", *header]
+    for method in METHODS:
+        cells = [f"{built[method, c].trainable:,} of {built[method, c].total:,}" for c in TASKS]
         lines.append(f"| {method} | " + " | ".join(cells) + " |")
     table = "\n".join(lines)
     out = Path(__file__).parent / "results" / "table1.md"

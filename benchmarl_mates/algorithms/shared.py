@@ -22,13 +22,15 @@ def outer_model(module: nn.Module) -> Model:
 
 
 def tie_shared_modules(actor: nn.Module, critic: Model) -> None:
-    """Replaces the critic's shared submodules with the actor's (same objects)."""
+    """Replaces the critic's shared submodules with the actor's (same objects), where the
+    actor has them (the random policy's actor has no encoder to share)."""
     names = getattr(critic, "shared_module_names", None)
     if names is None:
         return
-    actor_model = outer_model(actor)
+    actor_modules = dict(outer_model(actor).named_modules())
     for name in names():
-        critic.set_submodule(name, actor_model.get_submodule(name))
+        if name in actor_modules:
+            critic.set_submodule(name, actor_modules[name])
 
 
 def shared_parameter_ids(*modules: nn.Module) -> Set[int]:

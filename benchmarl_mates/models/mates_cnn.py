@@ -35,8 +35,7 @@ class MatesCnn(Mates):
 
     def shared_module_names(self) -> List[str]:
         """The adapter and what the solo network shares (its encoder)."""
-        inner = getattr(self.backbone.model, "shared_module_names", lambda: [])()
-        return ["adapter", *[f"backbone.model.{name}" for name in inner]]
+        return ["adapter", *[f"backbone.{name}" for name in self.backbone.shared_module_names()]]
 
     def _perform_checks(self):
         super()._perform_checks()

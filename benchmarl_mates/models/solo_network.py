@@ -129,6 +129,11 @@ class SoloNetwork(RoleModel, Model):
     def solo_networks(self) -> List[Tuple[str, "SoloNetwork"]]:
         return [("", self)]
 
+    def shared_module_names(self) -> List[str]:
+        """What the solo network shares between actor and critic (POGEMA: its encoder)."""
+        inner = getattr(self.model, "shared_module_names", None)
+        return [f"model.{name}" for name in inner()] if inner is not None else []
+
     def _forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         return self.model(tensordict)
 
