@@ -100,6 +100,23 @@ def network_state(
     return tensors
 
 
+def critic_kind(checkpoint: str | Path, group: str) -> str:
+    """``"qvalue"`` if the checkpoint's critic is Q-networks (SAC-style), else ``"value"``."""
+    state = load_checkpoint(checkpoint).get(f"loss_{group}", {})
+    return "qvalue" if any(k.startswith("qvalue_network_params.") for k in state) else "value"
+
+
+def agents_held(checkpoint: str | Path, group: str) -> Optional[int]:
+    """How many agents the checkpoint's replay buffer holds experience of (``None``: the
+    checkpoint has no buffer, e.g. ``exclude_buffer_from_checkpoint``)."""
+    buffer = load_checkpoint(checkpoint).get(f"buffer_{group}")
+    try:
+        observation = buffer["_storage"]["_storage"][group]["observation"]
+    except (KeyError, TypeError):
+        return None
+    return int(observation.shape[1])
+
+
 def _match(name: str, source_keys) -> str:
     matches = [k for k in source_keys if k == name or k.endswith("." + name)]
     if len(matches) != 1:

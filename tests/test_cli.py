@@ -79,3 +79,18 @@ def test_benchmarl_run_mates_pogema_ci(tmp_path):
     assert "trainable 8,931" in result.stdout
     (throughput,) = run_dir.glob("*/*/scalars/eval_agents_throughput.csv")
     assert throughput.read_text().strip()
+
+
+def test_an_error_ends_with_the_packages_message(tmp_path):
+    result = subprocess.run(
+        [sys.executable, "-m", "benchmarl.run", "algorithm=ippo", "model=mates", "task=vmas/navigation",
+         "experiment=ci", f"solo.checkpoint={tmp_path}/missing.pt", f"hydra.run.dir={tmp_path / 'run'}"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=600,
+        env={**os.environ, "BENCHMARL_MATES_CACHE": str(tmp_path / "cache")},
+    )
+    assert result.returncode != 0
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert lines[-2].endswith(f"Checkpoint not found: {tmp_path}/missing.pt. Leave solo.checkpoint unset to train "
+                              "the solo phase, or point it at a BenchMARL checkpoints/checkpoint_<frames>.pt of the "
+                              "single-agent experiment."), lines[-3:]
+    assert "object_type" not in result.stderr  # not a config-resolver traceback

@@ -9,7 +9,7 @@ from conftest import ci_overrides, solo_run
 def test_solo_checkpoint_of_another_observation_size(tmp_path):
     # A solo policy trained with 8 lidar rays (14 features) cannot drive 18-feature agents.
     checkpoint = solo_run(tmp_path, cache=tmp_path / "other", n_lidar_rays=8).checkpoint()
-    with pytest.raises(CheckpointError, match=r"\(256, 18\).*\(256, 14\).*retrain"):
+    with pytest.raises(CheckpointError, match=r"another task_config \(n_lidar_rays: 8 there, None here\)"):
         experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.checkpoint={checkpoint}"))
 
 
@@ -52,3 +52,173 @@ def test_centralised_critic_is_refused(tmp_path):
                 "critic_model.backbone=${model.backbone}",
             ]
         )
+
+
+# A table of bad inputs, as a new user makes them: each stops before training with the
+# package's message, and trains, caches and overwrites nothing.
+
+def _checkpoints_under(folder):
+    return sorted(str(p) for p in folder.rglob("checkpoint_*.pt"))
+
+
+@pytest.fixture
+def untouched(tmp_path, solo_cache):
+    """Asserts after the test that no checkpoint appeared in the run folder or the cache."""
+    before = _checkpoints_under(solo_cache), _checkpoints_under(tmp_path)
+    yield
+    assert (_checkpoints_under(solo_cache), _checkpoints_under(tmp_path)) == before, "something trained"
+
+
+BAD_OVERRIDES = {
+    "no solo frames": (["+solo.experiment.max_n_frames=0"], r"solo run would train on 0 frames.*solo.experiment.max_n_frames"),
+    "negative frames": (["experiment.max_n_frames=-5"], r"This run would train on -5 frames: set a positive experiment.max_n_frames"),
+    "unknown adapter init": (["model.adapter_init=foo"], r"model.adapter_init must be one of \('plain', 'identity'\), got 'foo'"),
+    "unknown solo experiment field": (["+solo.experiment.max_frames=10"], r"solo.experiment has unknown experiment fields \['max_frames'\]"),
+    "mappo": (["algorithm=mappo"], r"run under algorithm=ippo or algorithm=isac"),
+    "masac": (["algorithm=masac"], r"run under algorithm=ippo or algorithm=isac"),
+    "observe all goals": (["task.observe_all_goals=true"], r"observe_all_goals=True .* no single-agent counterpart"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_OVERRIDES))
+def test_bad_override_stops_before_training(tmp_path, untouched, case):
+    overrides, message = BAD_OVERRIDES[case]
+    command = ci_overrides(tmp_path)
+    command = [c for c in command if not any(c.split("=")[0] == o.split("=")[0] for o in overrides)]
+    with pytest.raises(Exception, match=message):
+        experiment_from_overrides(command + overrides)
+
+
+def test_a_checkpoint_that_would_run_code_is_refused_not_executed(tmp_path, untouched):
+    import pickle
+
+    marker = tmp_path / "pwned"
+
+    class Payload:
+        def __reduce__(self):
+            return (open, (str(marker), "w"))
+
+    crafted = tmp_path / "crafted.pt"
+    crafted.write_bytes(pickle.dumps({"loss_agents": Payload()}))
+    with pytest.raises(CheckpointError, match="weights_only=True refused it.*would run code"):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.checkpoint={crafted}"))
+    assert not marker.exists()
+
+
+def test_a_team_checkpoint_is_not_a_solo_checkpoint(tmp_path):
+    # A 3-agent Classic MARL run (same 18 features, so every shape fits).
+    classic = experiment_from_overrides(ci_overrides(tmp_path, "layers/mlp"))
+    classic.run()
+    (checkpoint,) = tmp_path.rglob("checkpoint_*.pt")
+    with pytest.raises(CheckpointError, match="holds the experience of 3 agents.*trained alone"):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.checkpoint={checkpoint}"))
+
+
+def test_a_discovery_solo_with_other_lidar_counts_of_the_same_width(tmp_path):
+    # 16 target rays + 11 agent rays: 31 features, as the paper's 15 + 12.
+    run = solo_run(tmp_path, "vmas/discovery_lidar", cache=tmp_path / "c", n_lidar_rays_entities=16, n_lidar_rays_agents=11)
+    checkpoint = run.checkpoint()
+    with pytest.raises(CheckpointError, match="n_lidar_rays_agents: 11 there, 12 here.*n_lidar_rays_entities: 16 there, 15 here"):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/discovery_lidar", f"solo.checkpoint={checkpoint}"))
+
+
+@pytest.mark.parametrize("trained,used", [("isac", "ippo"), ("ippo", "isac")])
+def test_a_solo_of_another_algorithm(tmp_path, trained, used):
+    checkpoint = solo_run(tmp_path, algorithm=trained).checkpoint()  # cached for the session
+    command = ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.checkpoint={checkpoint}")
+    command[0] = f"algorithm={used}"
+    with pytest.raises(CheckpointError, match=f"another algorithm \\('{trained}' there, '{used}' here\\)"):
+        experiment_from_overrides(command)
+
+
+@pytest.mark.parametrize("trained,used", [("isac", "ippo"), ("ippo", "isac")])
+def test_a_record_less_solo_of_another_algorithm_names_the_critic(tmp_path, trained, used):
+    checkpoint = _without_record(tmp_path, solo_run(tmp_path, algorithm=trained).checkpoint())
+    command = ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.checkpoint={checkpoint}")
+    command[0] = f"algorithm={used}"
+    kind = "Q-networks" if trained == "isac" else "a state-value network"
+    with pytest.raises(CheckpointError, match=f"The solo critic in .* is {kind}.*this run's algorithm"):
+        experiment_from_overrides(command)
+
+
+def _without_record(tmp_path, checkpoint):
+    """A copy of ``checkpoint`` as a user's own BenchMARL run would leave it (no run.json)."""
+    import shutil
+
+    copy = tmp_path / "users_run" / "checkpoints" / checkpoint.name
+    copy.parent.mkdir(parents=True)
+    shutil.copy(checkpoint, copy)
+    return copy
+
+
+def test_a_users_own_solo_run_without_a_record_is_accepted(tmp_path):
+    checkpoint = _without_record(tmp_path, solo_run(tmp_path).checkpoint())
+    experiment = experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.checkpoint={checkpoint}"))
+    assert experiment.model_config.checkpoint == str(checkpoint)
+
+
+def test_an_empty_solo_checkpoint_override_means_train(tmp_path):
+    experiment = experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", "solo.checkpoint="))
+    assert experiment.model_config.checkpoint == str(solo_run(tmp_path).checkpoint())
+
+
+@pytest.mark.parametrize("fault", ["corrupt record", "empty record", "truncated checkpoint", "record without checkpoint"])
+def test_a_faulty_cache_entry_is_reported_and_trained_again(tmp_path, capsys, fault):
+    run = solo_run(tmp_path, cache=tmp_path / "cache")
+    checkpoint = run.checkpoint()
+    record = run.folder / "run.json"
+    if fault == "corrupt record":
+        record.write_bytes(b"\xff{not json")
+    elif fault == "empty record":
+        record.write_text("")
+    elif fault == "truncated checkpoint":
+        checkpoint.write_bytes(checkpoint.read_bytes()[:1000])
+    else:
+        checkpoint.unlink()
+    capsys.readouterr()
+    again = run.checkpoint()
+    printed = capsys.readouterr().out
+    assert str(run.folder) in printed and "again" in printed
+    assert "solo phase: ippo" in printed  # trained again
+    assert again.is_file() and run.cached_checkpoint() == again
+
+
+def test_solo_retrain_forces_a_new_solo_phase(tmp_path, capsys):
+    run = solo_run(tmp_path, cache=tmp_path / "cache")
+    run.checkpoint()
+    run.retrain = True
+    capsys.readouterr()
+    run.checkpoint()
+    assert "solo phase: ippo" in capsys.readouterr().out
+
+
+def test_scratch_folders_of_dead_runs_are_removed(tmp_path):
+    run = solo_run(tmp_path, cache=tmp_path / "cache")
+    dead = run.folder.parent / f"{run.folder.name}.tmp999999999"
+    dead.mkdir(parents=True)
+    run.checkpoint()
+    assert not dead.exists()
+    assert not list(run.folder.parent.glob("*.tmp*"))
+
+
+def test_a_read_only_cache_names_the_variable(tmp_path, monkeypatch, untouched):
+    from pathlib import Path
+
+    def refuse(self, *args, **kwargs):
+        raise PermissionError(13, "Permission denied", str(self))
+
+    monkeypatch.setattr(Path, "mkdir", refuse)  # root ignores chmod; refuse as a read-only disk does
+    with pytest.raises(PermissionError, match="is not writable: point BENCHMARL_MATES_CACHE"):
+        solo_run(tmp_path, cache=tmp_path / "read_only").checkpoint()
+
+
+def test_check_finite_names_the_key_and_agent(build):
+    import torch
+
+    experiment = build("mates", "vmas/navigation", "model.check_finite=true")
+    batch = experiment.test_env.rollout(2, experiment.policy)
+    batch["agents", "observation"][..., 1, 4] = float("nan")
+    with pytest.raises(ValueError, match=r"Non-finite \('agents', 'observation'\).*agent\(s\) \[1\].*check_finite"):
+        experiment.policy(batch)
+    experiment_off = build("mates", "vmas/navigation")
+    assert torch.isnan(experiment_off.policy(batch)["agents", "action"]).any()  # off: no word

@@ -161,7 +161,7 @@ def test_finetune_widens_the_input_layer_with_zero_columns(tmp_path):
 
 def test_narrower_solo_is_refused_by_the_frozen_backbone(tmp_path):
     checkpoint = solo_run(tmp_path, cache=tmp_path / "narrow", collisions=False).checkpoint()
-    with pytest.raises(ValueError, match=r"\(256, 18\).*\(256, 6\)"):
+    with pytest.raises(ValueError, match=r"another task_config \(collisions: False there, True here\)"):
         _build(tmp_path, "mates", "ippo", "vmas/navigation", f"solo.checkpoint={checkpoint}")
 
 

@@ -24,7 +24,8 @@ import torch
 
 from benchmarl_mates.accounting import report_parameters
 from benchmarl_mates.models.roles import SoloBackedConfig
-from benchmarl_mates.prerequisites.solo import solo_phase, SoloSettings
+from benchmarl_mates.prerequisites.run import spec_shapes
+from benchmarl_mates.prerequisites.solo import check_solo_checkpoint, solo_phase, SoloSettings
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import PROFILES, profile_of
 
@@ -80,6 +81,12 @@ class MatesAlgorithm:
     def __init__(self, solo: Dict, **kwargs):
         super().__init__(**kwargs)
         self.solo = SoloSettings(**solo)
+        frames = self.experiment_config.get_max_n_frames(self.on_policy)
+        if frames <= 0:
+            raise ValueError(
+                f"This run would train on {frames} frames: set a positive "
+                "experiment.max_n_frames (or experiment.max_n_iters)."
+            )
         name = task_name(self.experiment.task)
         self._prepare_models(name)
         if name in PROFILES:
@@ -98,9 +105,18 @@ class MatesAlgorithm:
         if not loading:
             return
         checkpoint = self.solo.checkpoint or None  # solo.checkpoint= (empty) means: train
+        phase = self._solo_phase(task) if checkpoint is None or task in PROFILES else None
         if checkpoint is None:
             with preserved_random_state():
-                checkpoint = str(self._solo_phase(task).checkpoint())
+                checkpoint = str(phase.checkpoint())
+        check_solo_checkpoint(
+            checkpoint,
+            phase,
+            groups=list(self.group_map),
+            observation=spec_shapes(self.observation_spec),
+            action=spec_shapes(self.action_spec),
+            narrower_observation=all(c.widens_solo_inputs() for c in loading),
+        )
         for config in loading:
             config.checkpoint = checkpoint
 

@@ -33,6 +33,7 @@ class Mates(RoleModel, Model):
         adapter_init (str): ``plain`` (paper) or ``identity`` (residual, zero last layer).
         random_backbone (bool): a frozen randomly initialised backbone instead of the solo
             network (ablation).
+        check_finite (bool): stop at the first non-finite input, naming its key and agents.
         q_slot (int, optional): which Q-network of a multi-Q solo critic to load.
         lr (float, optional): learning rate of the trainable tensors (read by MATES'
             algorithms); ``None`` uses ``experiment.lr``.
@@ -47,10 +48,12 @@ class Mates(RoleModel, Model):
         random_backbone: bool,
         q_slot: Optional[int],
         lr: Optional[float],
+        check_finite: bool,
         **kwargs,
     ):
         super().__init__(**kwargs)
         self.adapter_init = adapter_init
+        self.check_finite = check_finite
         self.feature_sizes = [self.input_spec[key].shape[-1] for key in self.in_keys]
         self.adapter = self.new_adapter()
         self.backbone = FrozenBackbone(
@@ -88,7 +91,22 @@ class Mates(RoleModel, Model):
                 "(model@critic_model=layers/mlp) for centralised critics."
             )
 
+    def _raise_on_non_finite(self, tensordict: TensorDictBase) -> None:
+        for key in self.in_keys:
+            value = tensordict.get(key)
+            bad = ~torch.isfinite(value)
+            if bad.any():
+                agent_dim = value.dim() - len(self.input_spec[key].shape)
+                agents = bad.movedim(agent_dim, 0).reshape(self.n_agents, -1).any(-1)
+                raise ValueError(
+                    f"Non-finite {key} (nan or inf) for agent(s) {agents.nonzero().flatten().tolist()} "
+                    f"of group '{self.agent_group}', stopped by model.check_finite=true: the "
+                    "environment produced it; fix the task (or its normalisation) first."
+                )
+
     def _forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        if self.check_finite:
+            self._raise_on_non_finite(tensordict)
         features = torch.cat([tensordict.get(key) for key in self.in_keys], dim=-1)
         adapted = self.adapter(features).split(self.feature_sizes, dim=-1)
         solo_view = tensordict.select(*self.in_keys)  # new structure, same tensors
@@ -105,6 +123,7 @@ class MatesFields(SoloBackedConfig):
 
     train_head: bool = MISSING
     adapter_init: str = MISSING
+    check_finite: bool = MISSING
 
     def __post_init__(self):
         if self.adapter_init not in ADAPTER_INITS:

@@ -47,6 +47,11 @@ class SoloBackedConfig(PackageModelConfig):
         """Whether this model loads solo weights (not so for the frozen random backbone)."""
         return not self.random_backbone
 
+    @staticmethod
+    def widens_solo_inputs() -> bool:
+        """Whether a solo network trained on a narrower observation fits (fine-tuning)."""
+        return False
+
 
 class RoleModel:
     """Mixin of this package's models: they say what each of their parameters is for."""

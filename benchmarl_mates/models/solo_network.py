@@ -18,7 +18,7 @@ from torch import nn
 from benchmarl.models import model_config_registry
 from benchmarl.models.common import Model, ModelConfig, parse_model_config
 
-from benchmarl_mates.checkpoints import copy_tensors, network_state
+from benchmarl_mates.checkpoints import CheckpointError, copy_tensors, critic_kind, network_state
 from benchmarl_mates.models.roles import FINETUNED, FROZEN, RoleModel, SoloBackedConfig, VALUE_HEAD
 
 
@@ -78,8 +78,10 @@ class SoloNetwork(RoleModel, Model):
         if backbone is None:
             raise ValueError(
                 f"{type(self).__name__} for group '{self.agent_group}' ({role}) has no "
-                "backbone: MATES' algorithms (algorithm=ippo|isac with this package's models) "
-                "fill in the task's solo network; elsewhere set backbone to its model config."
+                "backbone: this package's methods run under algorithm=ippo or algorithm=isac, "
+                "whose MATES classes fill in the task's solo network and checkpoint. With "
+                "another algorithm set model.backbone and model.checkpoint yourself (and a "
+                "centralised critic needs model@critic_model=layers/mlp)."
             )
         config = model_config_from_dict(backbone)
         config.is_critic = self.is_critic
@@ -115,6 +117,8 @@ class SoloNetwork(RoleModel, Model):
         """Copies the solo network (Q-network ``slot``) into ``named_params`` (names as
         inside ``self.model``), with this model's checks (see ``checkpoints.copy_tensors``)."""
         network = "critic" if self.is_critic else "actor"
+        if self.is_critic:
+            self._check_critic_kind()
         copy_tensors(
             named_params,
             network_state(self.checkpoint, self.agent_group, network, slot),
@@ -125,6 +129,17 @@ class SoloNetwork(RoleModel, Model):
                 else None
             ),
         )
+
+    def _check_critic_kind(self) -> None:
+        q_network = any(key[-1] == "action" for key in self.in_keys if isinstance(key, tuple))
+        held = critic_kind(self.checkpoint, self.agent_group)
+        if q_network != (held == "qvalue"):
+            raise CheckpointError(
+                f"The solo critic in {self.checkpoint} is "
+                f"{'Q-networks (SAC-style, e.g. ISAC)' if held == 'qvalue' else 'a state-value network (PPO-style, e.g. IPPO)'}"
+                f", but this run's critic is {'a Q-network' if q_network else 'a state-value network'}: "
+                "train the solo phase with this run's algorithm (leave solo.checkpoint unset)."
+            )
 
     def solo_networks(self) -> List[Tuple[str, "SoloNetwork"]]:
         return [("", self)]
@@ -193,6 +208,10 @@ class FineTuneConfig(SoloBackedConfig):
     ``conf/model/layers/finetune.yaml``."""
 
     registry_name = "finetune"
+
+    @staticmethod
+    def widens_solo_inputs() -> bool:
+        return True
 
     @staticmethod
     def associated_class():

@@ -3,8 +3,9 @@ expert of an expert-guided baseline), trained once and reused from a cache.
 
 A run is cached under a key made of everything that determines its weights (kind, task
 and task config, algorithm, actor and critic model configs, seed, training settings incl.
-frames). Its folder holds the BenchMARL run and ``run.json``: the checkpoint's path and
-the key fields it was trained with. Writes are atomic (a scratch folder, renamed when
+frames). Its folder holds the BenchMARL run and ``run.json``, the record of what it was
+trained on: the checkpoint's path, the key fields, the per-agent observation and action
+shapes, the frames and the package version. Writes are atomic (a scratch folder, renamed when
 complete); scratch folders of runs whose process is gone are removed on the next run; a
 corrupt entry is reported with its path and trained again.
 """
@@ -15,14 +16,16 @@ import hashlib
 import json
 import os
 import shutil
+from importlib.metadata import version
 from pathlib import Path
-from typing import Any, Dict, Optional
+from typing import Any, Dict, List, Optional
 
 from benchmarl.algorithms import algorithm_config_registry
 from benchmarl.algorithms.common import AlgorithmConfig
 from benchmarl.environments import task_config_registry
 from benchmarl.experiment import Experiment, ExperimentConfig
 
+from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
 from benchmarl_mates.models.solo_network import model_config_from_dict
 
 #: Experiment fields that change where and how a run is logged, not its weights.
@@ -70,6 +73,23 @@ def _plain(value: Any) -> Any:
     return value
 
 
+def spec_shapes(spec) -> Dict[str, List[int]]:
+    """Per-agent shapes of a grouped spec's leaves, e.g. ``{"agents/observation": [18]}``."""
+    return {"/".join(key): list(leaf.shape[1:]) for key, leaf in spec.items(True, True)}
+
+
+def find_record(checkpoint: str | Path) -> Optional[Dict[str, Any]]:
+    """The ``run.json`` of the prerequisite run that wrote ``checkpoint`` (``None`` for a
+    checkpoint of any other BenchMARL run, or an unreadable record)."""
+    for folder in list(Path(checkpoint).expanduser().resolve().parents)[:4]:
+        if (folder / MANIFEST).is_file():
+            try:
+                return json.loads((folder / MANIFEST).read_text())
+            except ValueError:
+                return None
+    return None
+
+
 def _process_alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)
@@ -114,7 +134,8 @@ class PrerequisiteRun:
         if frames <= 0:
             raise ValueError(
                 f"The {self.kind} run would train on {frames} frames: set a positive "
-                f"max_n_frames (or max_n_iters) for it (+solo.experiment.max_n_frames=...)."
+                "experiment.max_n_frames (or max_n_iters), or, for the solo phase alone, "
+                "+solo.experiment.max_n_frames=..."
             )
 
     def key_fields(self) -> Dict[str, Any]:
@@ -163,10 +184,12 @@ class PrerequisiteRun:
                 flush=True,
             )
             return None
-        if not checkpoint.is_file():
+        try:
+            load_checkpoint(checkpoint)
+        except CheckpointError as error:
             print(
-                f"[benchmarl-mates] {self.kind} cache entry {self.folder} lost its checkpoint "
-                f"{checkpoint.name}: training it again",
+                f"[benchmarl-mates] {self.kind} cache entry {self.folder}: {error} "
+                "Training it again.",
                 flush=True,
             )
             return None
@@ -233,6 +256,10 @@ class PrerequisiteRun:
             manifest = {
                 "checkpoint": str(checkpoints[0].relative_to(scratch)),
                 "key": self.key_fields(),
+                "observation": spec_shapes(experiment.observation_spec),
+                "action": spec_shapes(experiment.action_spec),
+                "frames": experiment.total_frames,
+                "package_version": version("benchmarl-mates"),
             }
             (scratch / MANIFEST).write_text(json.dumps(manifest, indent=1))
         except BaseException:

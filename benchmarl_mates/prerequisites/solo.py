@@ -11,12 +11,13 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, Optional
+from typing import Any, Dict, List, Optional, Sequence
 
 from benchmarl.algorithms.common import AlgorithmConfig
 from benchmarl.experiment import ExperimentConfig
 
-from benchmarl_mates.prerequisites.run import default_cache_dir, PrerequisiteRun
+from benchmarl_mates.checkpoints import agents_held, CheckpointError
+from benchmarl_mates.prerequisites.run import default_cache_dir, find_record, PrerequisiteRun
 from benchmarl_mates.tasks.registry import profile_of
 
 
@@ -74,3 +75,57 @@ def solo_phase(
         ),
         retrain=settings.retrain,
     )
+
+
+def _differences(theirs: Any, ours: Any) -> str:
+    if isinstance(theirs, dict) and isinstance(ours, dict):
+        keys = sorted(k for k in set(theirs) | set(ours) if theirs.get(k) != ours.get(k))
+        return ", ".join(f"{k}: {theirs.get(k)!r} there, {ours.get(k)!r} here" for k in keys)
+    return f"{theirs!r} there, {ours!r} here"
+
+
+def check_solo_checkpoint(
+    checkpoint: str,
+    phase: Optional[PrerequisiteRun],
+    groups: Sequence[str],
+    observation: Dict[str, List[int]],
+    action: Dict[str, List[int]],
+    narrower_observation: bool = False,
+) -> None:
+    """Refuses a solo checkpoint that was not trained for this run, before any model is built.
+
+    With a record (``run.json``, written by the solo phase): its task, counterpart config and
+    algorithm must be ``phase``'s, its per-agent observation and action shapes this run's.
+    Without one (a user's own BenchMARL run): it must hold the experience of one agent.
+    ``narrower_observation`` (full fine-tuning widens the input layer): the counterpart
+    config and the observation may differ, the weights' shapes are checked when loaded.
+    """
+    fix = (
+        "Leave solo.checkpoint unset to train (or reuse) the matching solo phase, or pass "
+        "a checkpoint of this task's single-agent counterpart and algorithm."
+    )
+    record = find_record(checkpoint)
+    if record is None:
+        for group in groups:
+            agents = agents_held(checkpoint, group)
+            if agents not in (None, 1):
+                raise CheckpointError(
+                    f"{checkpoint} holds the experience of {agents} agents in group '{group}' "
+                    f"(its replay buffer), but a solo policy is trained alone. {fix}"
+                )
+        return
+    if phase is not None:
+        theirs = record.get("key", {})
+        fields = ("task", "algorithm") if narrower_observation else ("task", "task_config", "algorithm")
+        for field_name in fields:
+            if theirs.get(field_name) != phase.key_fields()[field_name]:
+                raise CheckpointError(
+                    f"The solo checkpoint {checkpoint} was trained with another "
+                    f"{field_name} ({_differences(theirs.get(field_name), phase.key_fields()[field_name])}). {fix}"
+                )
+    for name, shapes in (("observation", observation), ("action", action)):
+        if name in record and record[name] != shapes and not (narrower_observation and name == "observation"):
+            raise CheckpointError(
+                f"The solo checkpoint {checkpoint} was trained on {name}s of per-agent shape "
+                f"{record[name]}, this run has {shapes}. {fix}"
+            )

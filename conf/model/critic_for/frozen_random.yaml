@@ -8,3 +8,4 @@ train_head: true
 random_backbone: true
 adapter_init: ${model.adapter_init}
 lr: ${model.lr}
+check_finite: ${model.check_finite}

@@ -7,3 +7,4 @@ defaults:
 train_head: true
 adapter_init: ${model.adapter_init}
 lr: ${model.lr}
+check_finite: ${model.check_finite}

@@ -6,3 +6,4 @@ defaults:
 train_head: false
 adapter_init: ${model.adapter_init}
 lr: ${model.lr}
+check_finite: ${model.check_finite}

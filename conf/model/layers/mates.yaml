@@ -23,3 +23,5 @@ random_backbone: false
 q_slot: null
 # Learning rate of this model's trainable tensors (null: experiment.lr)
 lr: null
+# Stop at the first nan/inf input, naming its key and agents (a check on every forward)
+check_finite: false

@@ -9,3 +9,4 @@ adapter_channels: 32
 random_backbone: false
 q_slot: null
 lr: null
+check_finite: false

@@ -10,3 +10,4 @@ adapter_activation_class: torch.nn.Tanh
 random_backbone: false
 q_slot: null
 lr: null
+check_finite: false
