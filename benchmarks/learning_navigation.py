@@ -1,11 +1,13 @@
-"""Does MATES learn? MATES, MATES-NH, Classic MARL and Solo on VMAS Navigation (IPPO),
-same multi-agent frames and seed, judged by the paper's task metrics on held-out episodes.
+"""Does MATES learn? MATES, MATES-NH, Classic MARL, Solo and the expert-guided baselines
+(PegMARL, R2BC) on VMAS Navigation (IPPO), same multi-agent frames and seed, judged by
+the paper's task metrics on held-out episodes.
 
     python benchmarks/learning_navigation.py [--frames 120000] [--solo-frames 300000]
         [--agents 8] [--lr 5e-5] [--adapter-init plain] [--minibatch-iters 10]
 
 Writes benchmarks/results/learning_navigation.{json,png}. The solo phase runs once
-(cached) and is shared by MATES, MATES-NH and Solo.
+(cached) and is shared by MATES, MATES-NH, Solo and PegMARL (its demonstrations); R2BC's
+expert is Classic MARL trained with the same frames (cached).
 """
 from __future__ import annotations
 
@@ -23,7 +25,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 from benchmarl_mates.compose import experiment_from_overrides  # noqa: E402
 from benchmarl_mates.metrics import navigation_metrics  # noqa: E402
 
-METHODS = {"Solo": "solo", "Classic MARL": "layers/mlp", "MATES": "mates", "MATES-NH": "mates_nh"}
+METHODS = {
+    "Solo": "solo", "Classic MARL": "layers/mlp", "MATES": "mates", "MATES-NH": "mates_nh",
+    "PegMARL": "pegmarl", "R2BC": "r2bc",
+}
 
 
 def overrides(model: str, args, folder: str):
@@ -34,7 +39,7 @@ def overrides(model: str, args, folder: str):
         f"experiment.evaluation_interval={args.frames}", "experiment.checkpoint_at_end=False",
         f"experiment.save_folder={folder}", f"seed={args.seed}",
     ]
-    if model != "layers/mlp":
+    if model not in ("layers/mlp", "r2bc"):
         common += [f"+solo.experiment.max_n_frames={args.solo_frames}"]
     if model.startswith("mates"):
         common += [f"model.adapter_init={args.adapter_init}", f"model.lr={args.lr}"]

@@ -13,7 +13,9 @@ def register() -> None:
 
     from benchmarl_mates.algorithms.ippo import MatesIppoConfig
     from benchmarl_mates.algorithms.isac import MatesIsacConfig
-    from benchmarl_mates.methods import METHODS, variant_node
+    from benchmarl_mates.algorithms.pegmarl import PegMarlIppoConfig, PegMarlIsacConfig
+    from benchmarl_mates.algorithms.r2bc import R2bcIppoConfig, R2bcIsacConfig
+    from benchmarl_mates.methods import METHODS, RunSchema, variant_node
     from benchmarl_mates.models import package_model_configs
     from benchmarl_mates.tasks.pogema.task import PogemaLifelongTaskConfig, PogemaTask
     from benchmarl_mates.tasks.vmas import DiscoveryLidarTaskConfig, MatesVmasTask
@@ -29,8 +31,13 @@ def register() -> None:
     store = ConfigStore.instance()
     store.store(name="mates_ippo_config", group="algorithm", node=MatesIppoConfig)
     store.store(name="mates_isac_config", group="algorithm", node=MatesIsacConfig)
+    store.store(name="pegmarl_ippo_config", group="algorithm", node=PegMarlIppoConfig)
+    store.store(name="pegmarl_isac_config", group="algorithm", node=PegMarlIsacConfig)
+    store.store(name="r2bc_ippo_config", group="algorithm", node=R2bcIppoConfig)
+    store.store(name="r2bc_isac_config", group="algorithm", node=R2bcIsacConfig)
     store.store(name="vmas_discovery_lidar_config", group="task", node=DiscoveryLidarTaskConfig)
     store.store(name="pogema_lifelong_config", group="task", node=PogemaLifelongTaskConfig)
+    store.store(name="mates_run_schema", node=RunSchema, package="_global_")
     for name, method in METHODS.items():
         for algorithm in method.algorithms:
             store.store(

@@ -7,14 +7,10 @@ from typing import Dict
 
 from torch import nn
 
-from benchmarl_mates.models.roles import network_roles
+from benchmarl_mates.models.roles import FROZEN, network_roles, NETWORK
 
 #: SAC's entropy temperature, trained in every variant whose actor trains.
 LOG_ALPHA = "log_alpha"
-#: Trained parameters of a model that declares no roles (BenchMARL's, e.g. Classic MARL).
-NETWORK = "network"
-#: Frozen parameters of such a model.
-FROZEN_NETWORK = "frozen"
 
 
 @dataclass
@@ -53,7 +49,7 @@ def count_parameters(loss: nn.Module) -> ParameterCounts:
         if name.rsplit(".", 1)[-1] == LOG_ALPHA:
             role = LOG_ALPHA
         else:
-            role = roles.get(name, NETWORK if param.requires_grad else FROZEN_NETWORK)
+            role = roles.get(name, NETWORK if param.requires_grad else FROZEN)  # BenchMARL's models
         parts[role] = parts.get(role, 0) + param.numel()
         trainable += param.numel() if param.requires_grad else 0
     return ParameterCounts(trainable=trainable, total=sum(parts.values()), parts=parts)

@@ -11,16 +11,34 @@ node, and a default experiment that runs on a plain install (``experiment/mates.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Dict, Tuple
+
+from benchmarl_mates.algorithms.pegmarl import PegMarlSettings
+from benchmarl_mates.prerequisites.solo import RunSettings
+
+@dataclass
+class RunSchema:
+    """Types of the run's own top-level fields, so that a bad ``seed=...`` is named."""
+
+    seed: int = 0
+
+
+#: Settings nodes (``conf/<name>/default.yaml``) and the dataclass each fills.
+SETTINGS = {"solo": RunSettings, "pegmarl": PegMarlSettings, "expert": RunSettings}
 
 
 @dataclass(frozen=True)
 class Method:
-    """``critic``: the ``model@critic_model`` choice; ``algorithms``: BenchMARL's names."""
+    """``critic``: the ``model@critic_model`` choice; ``algorithms``: BenchMARL's names;
+    ``algorithm``: the algorithm classes' prefix (``<algorithm>_<ippo|isac>_config``);
+    ``settings``: the settings nodes the algorithm reads."""
 
     critic: str
     algorithms: Tuple[str, ...] = ("ippo", "isac")
+    algorithm: str = "mates"
+    settings: Tuple[str, ...] = ("solo",)
 
 
 METHODS: Dict[str, Method] = {
@@ -33,19 +51,24 @@ METHODS: Dict[str, Method] = {
     "frozen_random": Method("critic_for/frozen_random"),
     # Classic MARL on POGEMA: the Follower ResNet's encoder is shared by actor and critic
     "layers/pogema_resnet": Method("layers/pogema_resnet", ("ippo",)),
+    "pegmarl": Method("critic_for/pegmarl", algorithm="pegmarl", settings=("solo", "pegmarl")),
+    "r2bc": Method("critic_for/r2bc", algorithm="r2bc", settings=("expert",)),
 }
 
 
 def variant_node(method: Method, algorithm: str) -> dict:
-    """The ``mates_variant/<method>/<algorithm>`` node (package ``_global_``)."""
+    """The ``mates_variant/<method>/<algorithm>`` node (package ``_global_``): the
+    algorithm class and each settings node, copied field by field into the algorithm
+    config (a dict there, so that BenchMARL's reload can update it)."""
     return {
         "defaults": [
-            f"/algorithm/mates_{algorithm}_config@algorithm",
-            {"/solo": "default"},
+            f"/algorithm/{method.algorithm}_{algorithm}_config@algorithm",
+            *({f"/{name}": "default"} for name in method.settings),
+            "/mates_run_schema",
             "_self_",
         ],
-        # solo.* (conf/solo/default.yaml) as the algorithm's SoloSettings
         "algorithm": {
-            "solo": {key: f"${{solo.{key}}}" for key in ("checkpoint", "experiment", "cache_dir", "retrain")}
+            name: {f.name: f"${{{name}.{f.name}}}" for f in dataclasses.fields(SETTINGS[name])}
+            for name in method.settings
         },
     }

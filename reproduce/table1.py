@@ -31,6 +31,8 @@ METHODS = {
     "Random policy": "random",
     "Adapter-only": "adapter_only",
     "Frozen random backbone": "frozen_random",
+    "PegMARL": "pegmarl",
+    "R2BC": "r2bc",
 }
 PAPER = {
     "Classic MARL": [121_542, 142_602, 149_258, 214_538, 224_522],

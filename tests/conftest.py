@@ -71,7 +71,7 @@ def solo_run(tmp_path, task="vmas/navigation", algorithm="ippo", cache=None, **t
     from omegaconf import OmegaConf
 
     from benchmarl_mates.compose import compose_config
-    from benchmarl_mates.prerequisites.solo import solo_phase, SoloSettings
+    from benchmarl_mates.prerequisites.solo import solo_phase, RunSettings
     from benchmarl_mates.tasks.registry import profile_of
 
     cfg = compose_config([f"algorithm={algorithm}", "model=mates", f"task={task}", "experiment=ci"])
@@ -85,5 +85,5 @@ def solo_run(tmp_path, task="vmas/navigation", algorithm="ippo", cache=None, **t
         critic=network,
         experiment_config=load_experiment_config_from_hydra(cfg.experiment),
         seed=0,
-        settings=SoloSettings(cache_dir=None if cache is None else str(cache)),
+        settings=RunSettings(cache_dir=None if cache is None else str(cache)),
     )

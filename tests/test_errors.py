@@ -222,3 +222,10 @@ def test_check_finite_names_the_key_and_agent(build):
         experiment.policy(batch)
     experiment_off = build("mates", "vmas/navigation")
     assert torch.isnan(experiment_off.policy(batch)["agents", "action"]).any()  # off: no word
+
+
+def test_a_seed_that_is_not_a_number_is_named(tmp_path, untouched):
+    with pytest.raises(Exception, match="seed=abc") as error:
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", "seed=abc"))
+    assert "could not be converted to Integer" in str(error.value.__cause__)
+    assert "full_key: seed" in str(error.value.__cause__)

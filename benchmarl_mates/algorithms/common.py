@@ -25,7 +25,7 @@ import torch
 from benchmarl_mates.accounting import report_parameters
 from benchmarl_mates.models.roles import SoloBackedConfig
 from benchmarl_mates.prerequisites.run import spec_shapes
-from benchmarl_mates.prerequisites.solo import check_solo_checkpoint, solo_phase, SoloSettings
+from benchmarl_mates.prerequisites.solo import check_solo_checkpoint, solo_phase, RunSettings
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import PROFILES, profile_of
 
@@ -72,15 +72,17 @@ class MatesAlgorithm:
     """Mixin, before a BenchMARL algorithm in the bases: ``class MatesIppo(MatesAlgorithm, Ippo)``.
 
     Subclasses name their actor and critic losses (``actor_loss``, ``critic_loss``), whose
-    optimizers take the actor's and the critic's model ``lr``.
+    optimizers take the actor's and the critic's model ``lr``, and their ``config_class``.
     """
 
     actor_loss: str
     critic_loss: str
+    #: the MATES algorithm config this class belongs to (for prerequisite runs)
+    config_class: type
 
     def __init__(self, solo: Dict, **kwargs):
         super().__init__(**kwargs)
-        self.solo = SoloSettings(**solo)
+        self.solo = RunSettings(**solo)
         frames = self.experiment_config.get_max_n_frames(self.on_policy)
         if frames <= 0:
             raise ValueError(
@@ -102,8 +104,15 @@ class MatesAlgorithm:
             if config.backbone is None:
                 config.backbone = profile_of(task).solo_network()
         loading = [c for c in backed if c.needs_solo_checkpoint() and c.checkpoint is None]
-        if not loading:
-            return
+        if loading:
+            narrower = all(c.widens_solo_inputs() for c in loading)
+            checkpoint = self.solo_checkpoint(task, narrower_observation=narrower)
+            for config in loading:
+                config.checkpoint = checkpoint
+
+    def solo_checkpoint(self, task: str, narrower_observation: bool = False) -> str:
+        """``solo.checkpoint`` if given, else the solo phase's (trained now or reused),
+        checked against this run (``prerequisites.solo.check_solo_checkpoint``)."""
         checkpoint = self.solo.checkpoint or None  # solo.checkpoint= (empty) means: train
         phase = self._solo_phase(task) if checkpoint is None or task in PROFILES else None
         if checkpoint is None:
@@ -115,10 +124,9 @@ class MatesAlgorithm:
             groups=list(self.group_map),
             observation=spec_shapes(self.observation_spec),
             action=spec_shapes(self.action_spec),
-            narrower_observation=all(c.widens_solo_inputs() for c in loading),
+            narrower_observation=narrower_observation,
         )
-        for config in loading:
-            config.checkpoint = checkpoint
+        return checkpoint
 
     def _solo_phase(self, task: str):
         def network(config) -> Dict:
@@ -130,14 +138,20 @@ class MatesAlgorithm:
         return solo_phase(
             task_name=task,
             task_config=experiment.task.config,
-            # the same algorithm, with nothing of its own to prepare
-            algorithm_config=dataclasses.replace(experiment.algorithm_config, solo={}),
+            algorithm_config=self.plain_algorithm_config(),
             actor=network(self.model_config),
             critic=network(self.critic_model_config),
             experiment_config=experiment.config,
             seed=experiment.seed,
             settings=self.solo,
         )
+
+    def plain_algorithm_config(self):
+        """This algorithm's config as its MATES base class (``config_class``) with nothing
+        of its own to prepare: what the prerequisite runs train with."""
+        config = self.experiment.algorithm_config
+        fields = {f.name for f in dataclasses.fields(self.config_class)} - {"solo"}
+        return self.config_class(**{name: getattr(config, name) for name in fields}, solo={})
 
     def _attach_callbacks(self, callbacks) -> None:
         present = {type(c) for c in self.experiment.callbacks}

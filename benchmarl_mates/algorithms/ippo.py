@@ -28,6 +28,10 @@ class MatesIppo(MatesAlgorithm, Ippo):
     actor_loss = "loss_objective"
     critic_loss = "loss_critic"
 
+    @property
+    def config_class(self):
+        return MatesIppoConfig
+
     def __init__(self, **kwargs):
         self._shared_groups = set()
         super().__init__(**kwargs)
@@ -59,7 +63,7 @@ class MatesIppo(MatesAlgorithm, Ippo):
 class MatesIppoConfig(IppoConfig):
     """IPPO's config and the ``solo`` settings; selects :class:`MatesIppo`."""
 
-    #: the ``solo`` node: fields of :class:`SoloSettings` (a dict, so that BenchMARL's
+    #: the ``solo`` node: fields of :class:`RunSettings` (a dict, so that BenchMARL's
     #: reload can update it from a run's saved config)
     solo: Dict[str, Any] = field(default_factory=dict)
 

@@ -42,6 +42,10 @@ class MatesIsac(MatesAlgorithm, Isac):
     actor_loss = "loss_actor"
     critic_loss = "loss_qvalue"
 
+    @property
+    def config_class(self):
+        return MatesIsacConfig
+
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         critic = self.critic_model_config
@@ -100,7 +104,7 @@ class MatesIsac(MatesAlgorithm, Isac):
 class MatesIsacConfig(IsacConfig):
     """ISAC's config and the ``solo`` settings; selects :class:`MatesIsac`."""
 
-    #: the ``solo`` node: fields of :class:`SoloSettings` (a dict, so that BenchMARL's
+    #: the ``solo`` node: fields of :class:`RunSettings` (a dict, so that BenchMARL's
     #: reload can update it from a run's saved config)
     solo: Dict[str, Any] = field(default_factory=dict)
 

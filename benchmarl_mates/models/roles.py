@@ -24,6 +24,8 @@ FROZEN = "frozen"
 FINETUNED = "finetuned"
 #: A head trained from scratch (adapter-only on images).
 HEAD = "head"
+#: A whole network trained from scratch (the expert-guided baselines' Classic networks).
+NETWORK = "network"
 
 
 @dataclass

@@ -19,7 +19,7 @@ from benchmarl.models import model_config_registry
 from benchmarl.models.common import Model, ModelConfig, parse_model_config
 
 from benchmarl_mates.checkpoints import CheckpointError, copy_tensors, critic_kind, network_state
-from benchmarl_mates.models.roles import FINETUNED, FROZEN, RoleModel, SoloBackedConfig, VALUE_HEAD
+from benchmarl_mates.models.roles import FINETUNED, FROZEN, NETWORK, RoleModel, SoloBackedConfig, VALUE_HEAD
 
 
 def model_config_from_dict(config: Dict[str, Any]) -> ModelConfig:
@@ -176,7 +176,9 @@ class FrozenBackbone(SoloNetwork):
 
 
 class FineTuned(SoloNetwork):
-    """The solo network, all of it trainable from the solo weights (full fine-tuning).
+    """The solo network, all of it trainable from the solo weights (full fine-tuning); with
+    ``random_backbone`` from a random initialisation (the Classic MARL network of the
+    expert-guided baselines).
 
     Where the multi-agent observation is wider than the solo one, the first layer gets
     zero columns for the new trailing features (``checkpoints.widened_columns``), so the
@@ -186,7 +188,8 @@ class FineTuned(SoloNetwork):
     widen_inputs = True
 
     def parameter_roles(self) -> Dict[str, str]:
-        return {f"model.{name}": FINETUNED for name, _ in self.model.named_parameters()}
+        role = FINETUNED if self.checkpoint is not None else NETWORK
+        return {f"model.{name}": role for name, _ in self.model.named_parameters()}
 
 
 @dataclass

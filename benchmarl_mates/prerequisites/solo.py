@@ -3,7 +3,7 @@ first line of MATES' Algorithm 1 (pi_solo <- RL-Train(G_solo)), as a prerequisit
 
 MATES' algorithms run it when they are built (``algorithms/common.py``), before any model
 is: so under ``python -m benchmarl.run`` it starts where its errors surface as themselves.
-The ``solo`` node (:class:`SoloSettings`) says how: a given checkpoint, or the phase's
+The ``solo`` node (:class:`RunSettings`) says how: a given checkpoint, or the phase's
 own experiment overrides, cache folder and a forced retrain.
 """
 from __future__ import annotations
@@ -22,7 +22,7 @@ from benchmarl_mates.tasks.registry import profile_of
 
 
 @dataclass
-class SoloSettings:
+class RunSettings:
     """``solo.*``: where the solo checkpoint comes from.
 
     Args:
@@ -48,7 +48,7 @@ def solo_phase(
     critic: Dict[str, Any],
     experiment_config: ExperimentConfig,
     seed: int,
-    settings: SoloSettings,
+    settings: RunSettings,
 ) -> PrerequisiteRun:
     """The solo phase of a multi-agent run on ``task_name`` (configured by ``task_config``)
     whose solo actor and critic are the model config dicts ``actor`` and ``critic``."""
@@ -91,27 +91,31 @@ def check_solo_checkpoint(
     observation: Dict[str, List[int]],
     action: Dict[str, List[int]],
     narrower_observation: bool = False,
+    agents: int = 1,
+    kind: str = "solo",
 ) -> None:
-    """Refuses a solo checkpoint that was not trained for this run, before any model is built.
+    """Refuses a solo checkpoint that was not trained for this run, before any model is built
+    (with ``kind="expert"`` and the team's ``agents``: an expert-guided baseline's expert).
 
     With a record (``run.json``, written by the solo phase): its task, counterpart config and
     algorithm must be ``phase``'s, its per-agent observation and action shapes this run's.
-    Without one (a user's own BenchMARL run): it must hold the experience of one agent.
+    Without one (a user's own BenchMARL run): it must hold the experience of ``agents`` agents.
     ``narrower_observation`` (full fine-tuning widens the input layer): the counterpart
     config and the observation may differ, the weights' shapes are checked when loaded.
     """
+    trained_on = "this task's single-agent counterpart" if kind == "solo" else "this task"
     fix = (
-        "Leave solo.checkpoint unset to train (or reuse) the matching solo phase, or pass "
-        "a checkpoint of this task's single-agent counterpart and algorithm."
+        f"Leave {kind}.checkpoint unset to train (or reuse) the matching {kind} run, or pass "
+        f"a checkpoint of {trained_on} and algorithm."
     )
     record = find_record(checkpoint)
     if record is None:
         for group in groups:
-            agents = agents_held(checkpoint, group)
-            if agents not in (None, 1):
+            held = agents_held(checkpoint, group)
+            if held not in (None, agents):
                 raise CheckpointError(
-                    f"{checkpoint} holds the experience of {agents} agents in group '{group}' "
-                    f"(its replay buffer), but a solo policy is trained alone. {fix}"
+                    f"{checkpoint} holds the experience of {held} agents in group '{group}' "
+                    f"(its replay buffer), but {'a solo policy is trained alone' if kind == 'solo' else f'this team has {agents}'}. {fix}"
                 )
         return
     if phase is not None:
@@ -120,12 +124,12 @@ def check_solo_checkpoint(
         for field_name in fields:
             if theirs.get(field_name) != phase.key_fields()[field_name]:
                 raise CheckpointError(
-                    f"The solo checkpoint {checkpoint} was trained with another "
+                    f"The {kind} checkpoint {checkpoint} was trained with another "
                     f"{field_name} ({_differences(theirs.get(field_name), phase.key_fields()[field_name])}). {fix}"
                 )
     for name, shapes in (("observation", observation), ("action", action)):
         if name in record and record[name] != shapes and not (narrower_observation and name == "observation"):
             raise CheckpointError(
-                f"The solo checkpoint {checkpoint} was trained on {name}s of per-agent shape "
+                f"The {kind} checkpoint {checkpoint} was trained on {name}s of per-agent shape "
                 f"{record[name]}, this run has {shapes}. {fix}"
             )

@@ -1,0 +1,220 @@
+"""PegMARL (Yu et al. 2024, "Beyond Joint Demonstrations", arXiv 2403.08936) as MATES adapts it
+(paper Sec. V-C): demonstrations of the same solo expert MATES transfers, discriminators
+and policy shared by the homogeneous agents, shaping added to the native per-agent rewards.
+
+Discriminators, each an MLP ``[64, 64]`` Tanh with one logit, shared by the agents:
+
+- behaviour ``D(o, a)``: expert (o, a) -> 1, agent (o, a) -> 0;
+- transition ``D_bar(o, a, o')``: expert (o, a, o') -> 1, agent (o, a, o') -> 0.
+
+Both train with binary cross-entropy plus the gradient penalty of the reference
+implementation, ``lambda * (||grad_x D(x)||_2 - 1)^2`` at random interpolations ``x``
+between an expert and an agent sample (lambda = 10), with Adam; ``updates`` minibatches
+of ``batch_size`` expert and agent samples each, every collected batch, before the batch
+is shaped. Observations are flattened, discrete actions one-hot.
+
+Shaping (PegMARL's Eq. for the reshaped reward, built here):
+
+    r_hat_i = r_i - eta * D_bar(o_i, a_i, o_i') * log(1 - D(o_i, a_i))
+
+with ``D`` and ``D_bar`` the sigmoid of the logits: the behaviour term rewards expert-like
+(o, a), the transition term gates it by whether the step led where the expert's would.
+The public reference code (PeihongYu/dm2, a GAIL learner) shapes with one behaviour
+discriminator and ``log D - log(1 - D)`` (the logit); that is not what is built.
+
+Only the rewards change: the policy and critic are the Classic MARL networks
+(``model=pegmarl``), trained by BenchMARL's IPPO / ISAC unchanged. Logged every
+iteration under ``train/<group>/pegmarl/``: both discriminators' losses and accuracies
+on expert and agent samples, the mean shaping term and the mean native reward.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Dict, Type
+
+import torch
+import torch.nn.functional as F
+from tensordict import TensorDictBase
+from torch import nn
+from torchrl.modules import MLP
+
+from benchmarl.algorithms.common import Algorithm
+
+from benchmarl_mates.algorithms.ippo import MatesIppo, MatesIppoConfig
+from benchmarl_mates.algorithms.isac import MatesIsac, MatesIsacConfig
+from benchmarl_mates.prerequisites.demonstrations import Demonstrations
+from benchmarl_mates.prerequisites.run import default_cache_dir
+from benchmarl_mates.tasks.profile import task_name
+from benchmarl_mates.tasks.registry import profile_of
+
+
+@dataclass
+class PegMarlSettings:
+    """``pegmarl.*`` (``conf/pegmarl/default.yaml`` says what each is)."""
+
+    eta: float = 0.3
+    demonstrations: int = 10_000
+    deterministic_demonstrations: bool = True
+    updates: int = 10
+    batch_size: int = 256
+    hidden: int = 64
+    gradient_penalty: float = 10.0
+    lr: float = 3e-4
+
+
+class Discriminator(nn.Module):
+    """``(*batch, features) -> (*batch, 1)`` logit; one set of weights for every agent."""
+
+    def __init__(self, features: int, hidden: int, device):
+        super().__init__()
+        self.net = MLP(
+            in_features=features, out_features=1, num_cells=[hidden, hidden],
+            activation_class=nn.Tanh, device=device,
+        )
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.net(x)
+
+    def loss(self, expert: torch.Tensor, agent: torch.Tensor, penalty: float) -> Dict[str, torch.Tensor]:
+        """BCE (expert 1, agent 0) plus the gradient penalty; with the accuracies."""
+        expert_logit, agent_logit = self(expert), self(agent)
+        bce = F.binary_cross_entropy_with_logits(
+            expert_logit, torch.ones_like(expert_logit)
+        ) + F.binary_cross_entropy_with_logits(agent_logit, torch.zeros_like(agent_logit))
+        mix = torch.rand(expert.shape[0], 1, device=expert.device)
+        between = (mix * expert + (1 - mix) * agent).requires_grad_(True)
+        (grad,) = torch.autograd.grad(self(between).sum(), between, create_graph=True)
+        gp = penalty * (grad.norm(2, dim=-1) - 1).pow(2).mean()
+        return {
+            "loss": bce + gp,
+            "expert_accuracy": (expert_logit > 0).float().mean(),
+            "agent_accuracy": (agent_logit < 0).float().mean(),
+        }
+
+
+class PegMarl:
+    """Mixin before a MATES algorithm (``class PegMarlIppo(PegMarl, MatesIppo)``)."""
+
+    def __init__(self, pegmarl: Dict[str, Any], **kwargs):
+        super().__init__(**kwargs)
+        self.settings = PegMarlSettings(**pegmarl)
+        (group,) = self.group_map
+        self.demonstrations = self._demonstrations().load()
+        continuous = self.experiment.continuous_actions
+        observation = self.observation_spec[group, "observation"].shape[1:].numel()
+        action = self.action_spec[group, "action"]
+        self.n_actions = None if continuous else int(action.space.n)
+        width = action.shape[-1] if continuous else self.n_actions
+        self.behaviour = Discriminator(observation + width, self.settings.hidden, self.device)
+        self.transition = Discriminator(2 * observation + width, self.settings.hidden, self.device)
+        self.discriminator_optimizers = {
+            name: torch.optim.Adam(d.parameters(), lr=self.settings.lr)
+            for name, d in (("behaviour", self.behaviour), ("transition", self.transition))
+        }
+        sizes = {n: sum(p.numel() for p in d.parameters()) for n, d in (("behaviour", self.behaviour), ("transition", self.transition))}
+        print(
+            f"[benchmarl-mates] {group}: PegMARL discriminators, shared by the agents: "
+            f"behaviour {sizes['behaviour']:,}, transition {sizes['transition']:,} "
+            f"({len(self.demonstrations['observation']):,} expert transitions)",
+            flush=True,
+        )
+
+    def _demonstrations(self) -> Demonstrations:
+        task = task_name(self.experiment.task)
+        checkpoint = self.solo_checkpoint(task)
+        solo = profile_of(task).solo_network()
+        return Demonstrations(
+            checkpoint=checkpoint,
+            task_name=task,
+            task_config=profile_of(task).counterpart(dict(self.experiment.task.config)),
+            algorithm_config=self.plain_algorithm_config(),
+            actor=solo,
+            critic=solo,
+            experiment_config=self.experiment.config,
+            seed=self.experiment.seed,
+            transitions=self.settings.demonstrations,
+            deterministic=self.settings.deterministic_demonstrations,
+            cache_dir=default_cache_dir() if self.solo.cache_dir is None else Path(self.solo.cache_dir).expanduser(),
+        )
+
+    def _inputs(self, observation, action, next_observation):
+        """Flattened per-sample discriminator inputs ``(behaviour, transition)``."""
+        n_dims = len(self.demonstrations["observation"].shape) - 1
+        o = observation.flatten(-n_dims).float()
+        o_next = next_observation.flatten(-n_dims).float()
+        a = F.one_hot(action.long(), self.n_actions).float() if self.n_actions else action.float()
+        return torch.cat([o, a], -1), torch.cat([o, a, o_next], -1)
+
+    def process_batch(self, group: str, batch: TensorDictBase) -> TensorDictBase:
+        """Trains the discriminators on this batch, shapes its rewards, then hands it to
+        the learner (IPPO computes its advantages from the shaped rewards)."""
+        if ("next", group, "reward") not in batch.keys(True, True):
+            raise ValueError(
+                f"PegMARL shapes each agent's native reward, but the task gives group "
+                f"'{group}' no per-agent reward ('next', '{group}', 'reward')."
+            )
+        agent = [
+            x.detach()  # the discriminators learn from the data, not through the policy
+            for x in self._inputs(batch[group, "observation"], batch[group, "action"], batch["next", group, "observation"])
+        ]
+        expert = self._inputs(*(self.demonstrations[k].to(self.device) for k in ("observation", "action", "next_observation")))
+        logs = self._train_discriminators([x.flatten(0, -2) for x in agent], expert)
+        with torch.no_grad():
+            d = torch.sigmoid(self.behaviour(agent[0]))
+            d_bar = torch.sigmoid(self.transition(agent[1]))
+            shaping = -self.settings.eta * d_bar * torch.log1p(-d.clamp(max=1 - 1e-6))
+        native = batch["next", group, "reward"]
+        batch.set(("next", group, "reward"), native + shaping)
+        logs.update({"shaping": shaping.mean().item(), "native_reward": native.mean().item()})
+        self.experiment.logger.log(
+            {f"train/{group}/pegmarl/{k}": v for k, v in logs.items()},
+            step=self.experiment.n_iters_performed,
+        )
+        return super().process_batch(group, batch)
+
+    def _train_discriminators(self, agent, expert) -> Dict[str, float]:
+        logs: Dict[str, float] = {}
+        settings = self.settings
+        for _ in range(settings.updates):
+            i = torch.randint(len(agent[0]), (settings.batch_size,), device=self.device)
+            j = torch.randint(len(expert[0]), (settings.batch_size,), device=self.device)
+            for k, (name, d) in enumerate((("behaviour", self.behaviour), ("transition", self.transition))):
+                out = d.loss(expert[k][j], agent[k][i], settings.gradient_penalty)
+                optimizer = self.discriminator_optimizers[name]
+                optimizer.zero_grad()
+                out["loss"].backward()
+                optimizer.step()
+                for key, value in out.items():
+                    logs[f"{name}_{key}"] = logs.get(f"{name}_{key}", 0.0) + value.item() / settings.updates
+        return logs
+
+
+class PegMarlIppo(PegMarl, MatesIppo):
+    """PegMARL with BenchMARL's IPPO as learner: the batch is shaped before GAE."""
+
+
+@dataclass
+class PegMarlIppoConfig(MatesIppoConfig):
+    """IPPO's config, the ``solo`` and ``pegmarl`` settings; selects :class:`PegMarlIppo`."""
+
+    pegmarl: Dict[str, Any] = field(default_factory=dict)
+
+    @staticmethod
+    def associated_class() -> Type[Algorithm]:
+        return PegMarlIppo
+
+
+class PegMarlIsac(PegMarl, MatesIsac):
+    """PegMARL with BenchMARL's ISAC as learner: the batch is shaped when collected."""
+
+
+@dataclass
+class PegMarlIsacConfig(MatesIsacConfig):
+    """ISAC's config, the ``solo`` and ``pegmarl`` settings; selects :class:`PegMarlIsac`."""
+
+    pegmarl: Dict[str, Any] = field(default_factory=dict)
+
+    @staticmethod
+    def associated_class() -> Type[Algorithm]:
+        return PegMarlIsac

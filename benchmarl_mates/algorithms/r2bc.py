@@ -1,0 +1,229 @@
+"""R2BC (Mattson et al. 2025, arXiv 2510.18085, Round-Robin Behaviour Cloning) as MATES
+adapts it (paper Sec. V-C): the expert is the Classic MARL policy of the same task and
+algorithm, frozen; the learner is one freshly initialised, parameter-shared actor of the
+Classic architecture, trained by behaviour cloning only (no critic, no reward).
+
+- Expert: a cached prerequisite run of Classic MARL on the multi-agent task (``expert.*``:
+  its experiment overrides, cache, retrain), or ``expert.checkpoint=<path>``; checked
+  against the run like the solo checkpoint.
+- Round robin (collection only): in each episode of each environment one agent acts with
+  the expert's deterministic action, the others with the learner. The controlled agent is
+  ``(episodes begun in this environment + environment index) mod n_agents``: it moves
+  to the next agent at every episode, and one batch covers the whole team. Episode starts
+  come from an ``InitTracker`` added to the environments.
+- Behaviour cloning: loss ``-mean log pi_learner(a_expert | o)`` over the expert-controlled
+  samples of the batch (BenchMARL's minibatches and passes), with the distribution the
+  algorithm's actor uses (categorical for POGEMA, tanh-normal for VMAS).
+- Evaluation uses the learner alone (deterministic actions, required).
+
+Logged under ``train/<group>/r2bc/``: the share of the expert-labelled samples so far from
+each agent index (it cycles), and the learner's agreement with the expert on each new
+batch before training on it (discrete: share of equal actions; continuous: mean distance).
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Dict, Iterable, Tuple, Type
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from tensordict.nn import TensorDictModule, TensorDictModuleBase
+from torchrl.envs import InitTracker, TransformedEnv
+from torchrl.envs.utils import ExplorationType, exploration_type, set_exploration_type
+from torchrl.objectives import LossModule
+
+from benchmarl.algorithms.common import Algorithm
+
+from benchmarl_mates.algorithms.common import model_lr, preserved_random_state, trainable_param_groups
+from benchmarl_mates.algorithms.ippo import MatesIppo, MatesIppoConfig
+from benchmarl_mates.algorithms.isac import MatesIsac, MatesIsacConfig
+from benchmarl_mates.accounting import report_parameters
+from benchmarl_mates.checkpoints import CheckpointError, copy_tensors, network_state
+from benchmarl_mates.models.solo_network import model_config_from_dict
+from benchmarl_mates.prerequisites.run import default_cache_dir, PrerequisiteRun, spec_shapes
+from benchmarl_mates.prerequisites.solo import check_solo_checkpoint, RunSettings
+from benchmarl_mates.tasks.profile import task_name
+from benchmarl_mates.tasks.registry import profile_of
+
+INIT_KEY = "r2bc_episode_start"
+EXPERT_KEY = "r2bc_expert"  # (group, EXPERT_KEY): True where the expert acted
+
+
+class RoundRobinPolicy(TensorDictModuleBase):
+    """Learner for every agent, the expert for one agent per episode (collection only)."""
+
+    def __init__(self, learner: TensorDictModule, expert: TensorDictModule, group: str, n_agents: int):
+        super().__init__()
+        self.learner, self.expert, self.group, self.n_agents = learner, expert, group, n_agents
+        self.in_keys = list(dict.fromkeys([*learner.in_keys, INIT_KEY]))
+        self.out_keys = [*learner.out_keys, (group, EXPERT_KEY)]
+        self.episodes = None  # episodes begun per environment
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        tensordict = self.learner(tensordict)
+        if exploration_type() == ExplorationType.DETERMINISTIC:  # evaluation: the learner
+            return tensordict
+        starts = tensordict.get(INIT_KEY).reshape(tensordict.batch_size).long()
+        if self.episodes is None or self.episodes.shape != starts.shape:
+            self.episodes = torch.zeros_like(starts) - 1
+        self.episodes = self.episodes + starts
+        envs = torch.arange(starts.numel(), device=starts.device).reshape(starts.shape)
+        controlled = (self.episodes + envs) % self.n_agents
+        mask = controlled.unsqueeze(-1) == torch.arange(self.n_agents, device=starts.device)
+        with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+            expert_action = self.expert(tensordict.select(*self.expert.in_keys).clone())[self.group, "action"]
+        action = tensordict[self.group, "action"]
+        wide = mask.reshape(*mask.shape, *([1] * (action.dim() - mask.dim())))
+        tensordict.set((self.group, "action"), torch.where(wide, expert_action, action))
+        tensordict.set((self.group, EXPERT_KEY), mask.unsqueeze(-1))
+        return tensordict
+
+
+class BehaviourCloningLoss(LossModule):
+    """``loss_bc = -mean log pi(a_expert | o)`` over the expert-labelled samples."""
+
+    def __init__(self, actor: TensorDictModule, group: str):
+        super().__init__()
+        self.actor, self.group = actor, group
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        mask = tensordict.get((self.group, EXPERT_KEY)).squeeze(-1)
+        dist = self.actor.get_dist(tensordict.select(*self.actor.in_keys).clone())
+        log_prob = dist.log_prob(tensordict.get((self.group, "action")))
+        loss = -(log_prob * mask).sum() / mask.sum().clamp_min(1)
+        return TensorDict({"loss_bc": loss}, [])
+
+
+class R2bc:
+    """Mixin before a MATES algorithm (``class R2bcIppo(R2bc, MatesIppo)``)."""
+
+    def __init__(self, expert: Dict[str, Any], **kwargs):
+        super().__init__(**kwargs)
+        if not self.experiment_config.evaluation_deterministic_actions:
+            raise ValueError(
+                "R2BC evaluates the learner alone through deterministic actions: set "
+                "experiment.evaluation_deterministic_actions=true."
+            )
+        self.expert_settings = RunSettings(**expert)
+        self.expert_checkpoint = self._expert_checkpoint()
+        self.expert_policies: Dict[str, TensorDictModule] = {}
+        self.expert_counts: Dict[str, torch.Tensor] = {}
+
+    def _expert_run(self, task: str) -> PrerequisiteRun:
+        settings = self.expert_settings
+        network = profile_of(task).solo_network()
+        return PrerequisiteRun(
+            kind="expert",
+            task_name=task,
+            task_config=dict(self.experiment.task.config),
+            algorithm_config=self.plain_algorithm_config(),
+            actor=network,
+            critic=network,
+            experiment_config=dataclasses.replace(self.experiment.config, **settings.experiment),
+            seed=self.experiment.seed,
+            cache_dir=default_cache_dir() if settings.cache_dir is None else Path(settings.cache_dir).expanduser(),
+            retrain=settings.retrain,
+        )
+
+    def _expert_checkpoint(self) -> str:
+        task = task_name(self.experiment.task)
+        run = self._expert_run(task)
+        checkpoint = self.expert_settings.checkpoint or None
+        if checkpoint is not None and not Path(checkpoint).expanduser().is_file():
+            raise CheckpointError(
+                f"Expert checkpoint not found: {checkpoint}. Leave expert.checkpoint unset to "
+                "train (or reuse) the Classic MARL expert, or point it at a BenchMARL "
+                "checkpoints/checkpoint_<frames>.pt of Classic MARL on this task and algorithm."
+            )
+        if checkpoint is None:
+            with preserved_random_state():
+                checkpoint = str(run.checkpoint())
+        (group,) = self.group_map
+        check_solo_checkpoint(
+            checkpoint, run, groups=[group], observation=spec_shapes(self.observation_spec),
+            action=spec_shapes(self.action_spec), agents=len(self.group_map[group]), kind="expert",
+        )
+        return checkpoint
+
+    def expert_policy(self, group: str) -> TensorDictModule:
+        """The frozen expert actor of ``group`` (built once, from the expert checkpoint)."""
+        if group not in self.expert_policies:
+            network = model_config_from_dict(profile_of(task_name(self.experiment.task)).solo_network())
+            expert = self._get_policy_for_loss(group, network, self.experiment.continuous_actions)
+            copy_tensors(
+                expert.named_parameters(),
+                network_state(self.expert_checkpoint, group, "actor"),
+                where=f"the expert actor in {self.expert_checkpoint}",
+            )
+            self.expert_policies[group] = expert.requires_grad_(False)
+        return self.expert_policies[group]
+
+    def _get_loss(self, group: str, policy_for_loss: TensorDictModule, continuous: bool) -> Tuple[LossModule, bool]:
+        return BehaviourCloningLoss(policy_for_loss, group), False
+
+    def _get_parameters(self, group: str, loss: LossModule) -> Dict[str, Iterable]:
+        report_parameters(group, loss)
+        expert = sum(p.numel() for p in self.expert_policy(group).parameters())
+        print(f"[benchmarl-mates] {group}: R2BC expert (frozen): {expert:,} from {self.expert_checkpoint}", flush=True)
+        return trainable_param_groups({"loss_bc": loss.actor.parameters()}, {"loss_bc": model_lr(self.model_config)})
+
+    def _get_policy_for_collection(self, policy_for_loss: TensorDictModule, group: str, continuous: bool) -> TensorDictModule:
+        return RoundRobinPolicy(policy_for_loss, self.expert_policy(group), group, len(self.group_map[group]))
+
+    def process_env_fun(self, env_fun):
+        env_fun = super().process_env_fun(env_fun)
+        return lambda: TransformedEnv(env_fun(), InitTracker(init_key=INIT_KEY))
+
+    def process_batch(self, group: str, batch: TensorDictBase) -> TensorDictBase:
+        mask = batch.get((group, EXPERT_KEY)).squeeze(-1)
+        counts = mask.reshape(-1, mask.shape[-1]).sum(0).float()
+        self.expert_counts[group] = self.expert_counts.get(group, 0) + counts
+        share = self.expert_counts[group] / self.expert_counts[group].sum()
+        logs = {f"expert_share_agent_{i}": value.item() for i, value in enumerate(share)}
+        with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+            learner = self.get_policy_for_loss(group)
+            guess = learner(batch.select(*learner.in_keys).clone())[group, "action"]
+        labels = batch[group, "action"]
+        if self.experiment.continuous_actions:
+            logs["action_distance"] = (guess - labels).norm(dim=-1)[mask].mean().item()
+        else:
+            logs["agreement"] = (guess == labels)[mask].float().mean().item()
+        self.experiment.logger.log(
+            {f"train/{group}/r2bc/{k}": v for k, v in logs.items()}, step=self.experiment.n_iters_performed
+        )
+        return batch
+
+    def process_loss_vals(self, group: str, loss_vals: TensorDictBase) -> TensorDictBase:
+        return loss_vals
+
+
+class R2bcIppo(R2bc, MatesIppo):
+    """R2BC whose expert is Classic MARL trained with IPPO (IPPO's collection settings)."""
+
+
+@dataclass
+class R2bcIppoConfig(MatesIppoConfig):
+    """IPPO's config (the expert's) and the ``expert`` settings; selects :class:`R2bcIppo`."""
+
+    expert: Dict[str, Any] = field(default_factory=dict)
+
+    @staticmethod
+    def associated_class() -> Type[Algorithm]:
+        return R2bcIppo
+
+
+class R2bcIsac(R2bc, MatesIsac):
+    """R2BC whose expert is Classic MARL trained with ISAC (ISAC's replay settings)."""
+
+
+@dataclass
+class R2bcIsacConfig(MatesIsacConfig):
+    """ISAC's config (the expert's) and the ``expert`` settings; selects :class:`R2bcIsac`."""
+
+    expert: Dict[str, Any] = field(default_factory=dict)
+
+    @staticmethod
+    def associated_class() -> Type[Algorithm]:
+        return R2bcIsac

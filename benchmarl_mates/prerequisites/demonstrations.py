@@ -1,0 +1,136 @@
+"""Demonstrations of the solo expert: transitions (o, a, o') of the frozen solo policy
+acting alone in the task's single-agent counterpart, as PegMARL's discriminators need.
+
+Rolled out once, with the policy's deterministic actions by default, and cached as a file
+of plain tensors (read back with ``weights_only=True``, written atomically) under a key
+of the solo checkpoint (path, size and time), the counterpart config, the number of
+transitions, the seed and the action mode.
+"""
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Dict
+
+import torch
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from benchmarl.algorithms.common import AlgorithmConfig
+from benchmarl.environments import task_config_registry
+from benchmarl.experiment import Experiment, ExperimentConfig
+
+from benchmarl_mates.models.solo_network import FrozenBackboneConfig
+
+KEYS = ("observation", "action", "next_observation")
+
+
+@dataclasses.dataclass
+class Demonstrations:
+    """Where and how to roll out the solo expert.
+
+    Args:
+        checkpoint: the solo experiment's checkpoint.
+        task_name: the multi-agent task ("env/task"); ``task_config`` its counterpart's config.
+        algorithm_config: the solo phase's algorithm (builds the expert's policy).
+        actor, critic: the solo networks' model config dicts.
+        experiment_config: settings the rollout's throwaway experiment is built with.
+        seed: the seed of the rollout's environments.
+        transitions: how many (o, a, o') to keep.
+        deterministic: the expert's deterministic actions (else sampled).
+        cache_dir: where demonstrations are cached.
+    """
+
+    checkpoint: str
+    task_name: str
+    task_config: Dict[str, Any]
+    algorithm_config: AlgorithmConfig
+    actor: Dict[str, Any]
+    critic: Dict[str, Any]
+    experiment_config: ExperimentConfig
+    seed: int
+    transitions: int
+    deterministic: bool
+    cache_dir: Path
+
+    @property
+    def path(self) -> Path:
+        stat = Path(self.checkpoint).stat()
+        fields = {
+            "checkpoint": [str(Path(self.checkpoint).resolve()), stat.st_size, stat.st_mtime_ns],
+            "task": self.task_name,
+            "task_config": self.task_config,
+            "transitions": self.transitions,
+            "seed": self.seed,
+            "deterministic": self.deterministic,
+        }
+        digest = hashlib.sha256(json.dumps(fields, sort_keys=True, default=str).encode()).hexdigest()
+        name = self.task_name.replace("/", "-")
+        return self.cache_dir / "demonstrations" / f"{name}_{self.transitions}_{digest[:12]}.pt"
+
+    def load(self) -> Dict[str, torch.Tensor]:
+        """``{observation, action, next_observation}``, each ``(transitions, *per-agent shape)``."""
+        path = self.path
+        if path.is_file():
+            try:
+                data = torch.load(path, map_location="cpu", weights_only=True)
+                if set(data) == set(KEYS):
+                    print(f"[benchmarl-mates] demonstrations reused: {path}", flush=True)
+                    return data
+            except Exception as error:  # a damaged cache entry is rolled out again
+                print(f"[benchmarl-mates] unreadable demonstrations {path} ({error}): rolling out again")
+        data = self._roll_out()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        scratch = path.with_name(f"{path.name}.tmp{os.getpid()}")
+        torch.save(data, scratch)
+        os.replace(scratch, path)
+        print(f"[benchmarl-mates] demonstrations: {self.transitions} transitions -> {path}", flush=True)
+        return data
+
+    @torch.no_grad()
+    def _roll_out(self) -> Dict[str, torch.Tensor]:
+        task = task_config_registry[self.task_name].get_task(self.task_config)
+        with tempfile.TemporaryDirectory() as folder:
+            expert = Experiment(
+                task=task,
+                algorithm_config=self.algorithm_config,
+                model_config=_frozen(self.actor, self.checkpoint),
+                critic_model_config=_frozen(self.critic, self.checkpoint),
+                seed=self.seed,
+                config=dataclasses.replace(
+                    self.experiment_config, save_folder=folder, loggers=[], restore_file=None,
+                    checkpoint_at_end=False, checkpoint_interval=0,
+                ),
+            )
+            (group,) = expert.group_map
+            steps = task.max_steps(expert.test_env)
+            env = task.get_env_fun(
+                num_envs=math.ceil(self.transitions / steps),
+                continuous_actions=expert.continuous_actions,
+                seed=self.seed,
+                device=expert.config.sampling_device,
+            )()
+            mode = ExplorationType.DETERMINISTIC if self.deterministic else ExplorationType.RANDOM
+            with set_exploration_type(mode):
+                rollout = env.rollout(steps, expert.policy, break_when_any_done=False)
+            env.close()
+        if rollout[group, "observation"].shape[2] != 1:
+            raise ValueError(f"the single-agent counterpart of {self.task_name} has several agents")
+        tensors = {
+            "observation": rollout[group, "observation"],
+            "action": rollout[group, "action"],
+            "next_observation": rollout["next", group, "observation"],
+        }
+        # (envs, steps, 1 agent, *f) -> (transitions, *f)
+        return {k: v.flatten(0, 2)[: self.transitions].contiguous().cpu() for k, v in tensors.items()}
+
+
+def _frozen(network: Dict[str, Any], checkpoint: str) -> FrozenBackboneConfig:
+    return FrozenBackboneConfig(
+        backbone=network, checkpoint=checkpoint, train_head=False, random_backbone=False,
+        q_slot=None, lr=None,
+    )

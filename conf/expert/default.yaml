@@ -1,0 +1,10 @@
+# R2BC's expert (model=r2bc): the Classic MARL policy of this task and algorithm, frozen.
+# A BenchMARL checkpoint of a Classic MARL run on this task with this algorithm;
+# null: train it once (a prerequisite run), then reuse it from the cache.
+checkpoint: null
+# Overrides of the experiment config for the expert's training only (e.g. frames)
+experiment: {}
+# Where expert runs are cached; null: $BENCHMARL_MATES_CACHE, else ~/.cache/benchmarl_mates
+cache_dir: null
+# Train the expert again even if it is cached
+retrain: false

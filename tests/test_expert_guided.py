@@ -1,0 +1,135 @@
+"""The expert-guided baselines: PegMARL (solo-expert demonstrations, two shared
+discriminators, shaped native rewards) and R2BC (round-robin Classic MARL expert,
+behaviour cloning), in every cell of the paper, at CI size."""
+import csv
+
+import pytest
+import torch
+from tensordict import TensorDict
+from tensordict.nn import TensorDictModule
+from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+from benchmarl_mates.accounting import experiment_parameter_counts
+from benchmarl_mates.algorithms.r2bc import EXPERT_KEY, INIT_KEY, RoundRobinPolicy
+from benchmarl_mates.checkpoints import CheckpointError
+from benchmarl_mates.compose import experiment_from_overrides
+from test_methods import _build, CELLS
+
+
+def _logged(folder, name):
+    (path,) = folder.rglob(f"scalars/{name}.csv")
+    with open(path) as f:
+        return [float(row[1]) for row in csv.reader(f)]
+
+
+@pytest.mark.parametrize("algorithm,task", list(CELLS))
+def test_pegmarl_cell(tmp_path, algorithm, task, capsys):
+    experiment = _build(tmp_path, "pegmarl", algorithm, task)
+    printed = capsys.readouterr().out
+    assert "solo phase" in printed  # the demonstrations come from the solo expert MATES uses
+    assert "PegMARL discriminators, shared by the agents: behaviour" in printed
+    classic = experiment_from_overrides(
+        [f"algorithm={algorithm}", f"model={'layers/pogema_resnet' if task.startswith('pogema') else 'layers/mlp'}",
+         f"task={task}", "experiment=ci", f"experiment.save_folder={tmp_path}", *CELLS[algorithm, task]]
+    )
+    assert experiment_parameter_counts(experiment)["agents"].trainable == experiment_parameter_counts(classic)["agents"].trainable
+    algorithm_ = experiment.algorithm
+    before = {n: p.detach().clone() for d in (algorithm_.behaviour, algorithm_.transition) for n, p in d.named_parameters(prefix=str(id(d)))}
+    experiment.run()
+    after = {n: p for d in (algorithm_.behaviour, algorithm_.transition) for n, p in d.named_parameters(prefix=str(id(d)))}
+    assert all(not torch.equal(before[n], after[n]) for n in before)  # both discriminators trained
+    shaping = _logged(tmp_path, "train_agents_pegmarl_shaping")
+    assert shaping and all(s > 0 for s in shaping)  # -log(1 - D) > 0, gated by D_bar > 0
+    for name in ("behaviour_loss", "transition_loss", "behaviour_expert_accuracy", "behaviour_agent_accuracy",
+                 "transition_expert_accuracy", "transition_agent_accuracy", "native_reward"):
+        assert _logged(tmp_path, f"train_agents_pegmarl_{name}"), name
+
+
+def test_pegmarl_shapes_the_native_per_agent_reward(tmp_path):
+    experiment = _build(tmp_path, "pegmarl", "ippo", "vmas/navigation")
+    batch = experiment.test_env.rollout(5, experiment.policy, break_when_any_done=False).unsqueeze(0)
+    native = batch["next", "agents", "reward"].clone()
+    algorithm = experiment.algorithm
+    shaped = algorithm.process_batch("agents", batch.clone())["next", "agents", "reward"]
+    with torch.no_grad():
+        b, t = algorithm._inputs(batch["agents", "observation"], batch["agents", "action"], batch["next", "agents", "observation"])
+        d, d_bar = torch.sigmoid(algorithm.behaviour(b)), torch.sigmoid(algorithm.transition(t))
+    expected = native - algorithm.settings.eta * d_bar * torch.log(1 - d)
+    assert torch.allclose(shaped, expected, atol=1e-5)
+    assert shaped.shape == native.shape and not torch.equal(shaped, native)  # per agent
+
+
+@pytest.mark.parametrize("algorithm,task", list(CELLS))
+def test_r2bc_cell(tmp_path, algorithm, task, capsys):
+    experiment = _build(tmp_path, "r2bc", algorithm, task)
+    printed = capsys.readouterr().out
+    assert "R2BC expert (frozen)" in printed and "solo phase" not in printed
+    loss = experiment.losses["agents"]
+    assert list(experiment.optimizers["agents"]) == ["loss_bc"]  # no critic, no reward
+    learner = {n: p.detach().clone() for n, p in loss.actor.named_parameters()}
+    expert = experiment.algorithm.expert_policy("agents")
+    expert_before = {n: p.detach().clone() for n, p in expert.named_parameters()}
+    assert experiment_parameter_counts(experiment)["agents"].trainable == sum(p.numel() for p in learner.values())
+    experiment.run()
+    assert all(not torch.equal(p, learner[n]) for n, p in loss.actor.named_parameters())
+    assert all(torch.equal(p, expert_before[n]) and not p.requires_grad for n, p in expert.named_parameters())
+    n_agents = len(experiment.group_map["agents"])
+    shares = [_logged(tmp_path, f"train_agents_r2bc_expert_share_agent_{i}") for i in range(n_agents)]
+    assert sum(s[-1] for s in shares) == pytest.approx(1)
+    # 6 environments, 2 batches of at least one episode each: the expert moves on by one
+    # agent at every episode, so at least 7 agent indices (or the whole team) are labelled
+    labelled = [sum(s[i] > 0 for s in shares) for i in range(2)]
+    assert labelled[0] == min(n_agents, 6) and labelled[1] >= min(n_agents, 7)
+    assert _logged(tmp_path, "train_agents_loss_bc")
+    assert _logged(tmp_path, "train_agents_r2bc_" + ("agreement" if task.startswith("pogema") else "action_distance"))
+
+
+def _policy(value):
+    return TensorDictModule(lambda obs: torch.full((*obs.shape[:-1], 2), value), in_keys=[("agents", "observation")], out_keys=[("agents", "action")])
+
+
+def test_round_robin_cycles_one_expert_agent_per_episode():
+    learner, expert = _policy(0.0), _policy(1.0)
+    policy = RoundRobinPolicy(learner, expert, "agents", n_agents=3)
+    controlled = []
+    # two environments; env 0 starts episodes at steps 0, 2, 3; env 1 at step 0 only
+    starts = [[True, True], [False, False], [True, False], [True, False]]
+    for start in starts:
+        td = TensorDict({"agents": TensorDict({"observation": torch.zeros(2, 3, 4)}, [2, 3]), INIT_KEY: torch.tensor(start).unsqueeze(-1)}, [2])
+        with set_exploration_type(ExplorationType.RANDOM):
+            out = policy(td)
+        mask = out["agents", EXPERT_KEY].squeeze(-1)
+        assert (mask.sum(-1) == 1).all()  # one expert agent per environment
+        assert torch.equal(out["agents", "action"][..., 0], mask.float())  # its action is the expert's
+        controlled.append(mask.float().argmax(-1).tolist())
+    assert [c[0] for c in controlled] == [0, 0, 1, 2]  # env 0: next agent at every new episode
+    assert [c[1] for c in controlled] == [1, 1, 1, 1]  # env 1: offset by its index, one episode
+    with set_exploration_type(ExplorationType.DETERMINISTIC):  # evaluation: the learner alone
+        assert not policy(td)["agents", "action"].any()
+
+
+def test_r2bc_learner_moves_toward_the_known_expert(tmp_path):
+    experiment = _build(tmp_path, "r2bc", "ippo", "vmas/navigation", "experiment.max_n_frames=4800", "experiment.on_policy_n_minibatch_iters=4")
+    experiment.run()
+    losses = _logged(tmp_path, "train_agents_loss_bc")
+    distance = _logged(tmp_path, "train_agents_r2bc_action_distance")
+    assert losses[-1] < 0.6 * losses[0]
+    assert sum(distance[-3:]) < sum(distance[:3])
+
+
+@pytest.mark.parametrize("trained,used", [("isac", "ippo"), ("ippo", "isac")])
+def test_an_expert_of_another_algorithm_is_refused(tmp_path, trained, used):
+    expert = _build(tmp_path, "r2bc", trained, "vmas/navigation").algorithm.expert_checkpoint
+    with pytest.raises(CheckpointError, match=f"expert checkpoint .* another algorithm \\('{trained}' there, '{used}' here\\)"):
+        _build(tmp_path, "r2bc", used, "vmas/navigation", f"expert.checkpoint={expert}")
+
+
+def test_an_expert_of_another_task_is_refused(tmp_path):
+    expert = _build(tmp_path, "r2bc", "ippo", "vmas/navigation").algorithm.expert_checkpoint
+    with pytest.raises(CheckpointError, match=r"expert checkpoint .* another task \('vmas/navigation' there, 'vmas/discovery_lidar' here\)"):
+        _build(tmp_path, "r2bc", "ippo", "vmas/discovery_lidar", f"expert.checkpoint={expert}")
+
+
+def test_a_missing_expert_checkpoint_is_refused(tmp_path):
+    with pytest.raises(CheckpointError, match="Expert checkpoint not found.*expert.checkpoint unset"):
+        _build(tmp_path, "r2bc", "ippo", "vmas/navigation", f"expert.checkpoint={tmp_path}/none.pt")
