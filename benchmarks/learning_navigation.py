@@ -42,9 +42,14 @@ def overrides(model: str, args, folder: str):
     if model not in ("layers/mlp", "r2bc"):
         common += [f"+solo.experiment.max_n_frames={args.solo_frames}"]
     if model.startswith("mates"):
-        common += [f"model.adapter_init={args.adapter_init}", f"model.lr={args.lr}"]
-    else:
+        common += [f"model.adapter_init={args.adapter_init}"]
+    # The solo phase (and its key) takes the experiment's settings: methods that share the
+    # solo expert set the learning rate on their models; R2BC's expert is Classic MARL,
+    # trained with Classic MARL's settings.
+    if model in ("layers/mlp", "r2bc"):
         common += [f"experiment.lr={args.lr}"]
+    else:
+        common += [f"model.lr={args.lr}"]
     return common
 
 
