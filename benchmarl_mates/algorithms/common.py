@@ -17,7 +17,7 @@ from __future__ import annotations
 import dataclasses
 import random
 from contextlib import contextmanager
-from typing import Dict, Iterable, List, Optional
+from typing import Dict, Iterable, List, Optional, Tuple
 
 import numpy as np
 import torch
@@ -128,19 +128,25 @@ class MatesAlgorithm:
         )
         return checkpoint
 
-    def _solo_phase(self, task: str):
+    def solo_networks(self, task: str) -> Tuple[Dict, Dict]:
+        """The solo actor's and critic's model config dicts: the models' backbones, or the
+        task's solo network for a model that holds none."""
         def network(config) -> Dict:
             if isinstance(config, SoloBackedConfig):
                 return config.backbone
             return profile_of(task).solo_network()
 
+        return network(self.model_config), network(self.critic_model_config)
+
+    def _solo_phase(self, task: str):
         experiment = self.experiment
+        actor, critic = self.solo_networks(task)
         return solo_phase(
             task_name=task,
             task_config=experiment.task.config,
             algorithm_config=self.plain_algorithm_config(),
-            actor=network(self.model_config),
-            critic=network(self.critic_model_config),
+            actor=actor,
+            critic=critic,
             experiment_config=experiment.config,
             seed=experiment.seed,
             settings=self.solo,

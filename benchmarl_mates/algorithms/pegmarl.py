@@ -123,14 +123,14 @@ class PegMarl:
     def _demonstrations(self) -> Demonstrations:
         task = task_name(self.experiment.task)
         checkpoint = self.solo_checkpoint(task)
-        solo = profile_of(task).solo_network()
+        actor, critic = self.solo_networks(task)
         return Demonstrations(
             checkpoint=checkpoint,
             task_name=task,
             task_config=profile_of(task).counterpart(dict(self.experiment.task.config)),
             algorithm_config=self.plain_algorithm_config(),
-            actor=solo,
-            critic=solo,
+            actor=actor,
+            critic=critic,
             experiment_config=self.experiment.config,
             seed=self.experiment.seed,
             transitions=self.settings.demonstrations,
