@@ -54,7 +54,7 @@ def navigation_metrics(experiment: Experiment, episodes: int = 30, seed: int = 1
     first_done = torch.where(
         done.any(-1), done.float().argmax(-1), torch.full_like(done[:, 0], max_steps, dtype=torch.long)
     )
-    alive = torch.arange(done.shape[1]) <= first_done.unsqueeze(-1)
+    alive = torch.arange(done.shape[1], device=done.device) <= first_done.unsqueeze(-1)
     penalty = task.config.get("agent_collision_penalty", -1.0)
     collision_rew = rollout["next", "agents", "info", "agent_collisions"].squeeze(-1)
     collisions = (collision_rew.sum(-1) / penalty / 2 * alive).sum(-1)
