@@ -133,3 +133,8 @@ def test_an_expert_of_another_task_is_refused(tmp_path):
 def test_a_missing_expert_checkpoint_is_refused(tmp_path):
     with pytest.raises(CheckpointError, match="Expert checkpoint not found.*expert.checkpoint unset"):
         _build(tmp_path, "r2bc", "ippo", "vmas/navigation", f"expert.checkpoint={tmp_path}/none.pt")
+
+
+def test_an_unknown_expert_experiment_field_is_named(tmp_path):
+    with pytest.raises(ValueError, match=r"expert.experiment has unknown experiment fields \['max_frames'\]"):
+        _build(tmp_path, "r2bc", "ippo", "vmas/navigation", "+expert.experiment.max_frames=10")

@@ -22,7 +22,6 @@ batch before training on it (discrete: share of equal actions; continuous: mean 
 """
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, Iterable, Tuple, Type
@@ -43,7 +42,7 @@ from benchmarl_mates.accounting import report_parameters
 from benchmarl_mates.checkpoints import CheckpointError, copy_tensors, network_state
 from benchmarl_mates.models.solo_network import model_config_from_dict
 from benchmarl_mates.prerequisites.run import default_cache_dir, PrerequisiteRun, spec_shapes
-from benchmarl_mates.prerequisites.solo import check_solo_checkpoint, RunSettings
+from benchmarl_mates.prerequisites.solo import check_solo_checkpoint, RunSettings, with_overrides
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import profile_of
 
@@ -121,7 +120,7 @@ class R2bc:
             algorithm_config=self.plain_algorithm_config(),
             actor=network,
             critic=network,
-            experiment_config=dataclasses.replace(self.experiment.config, **settings.experiment),
+            experiment_config=with_overrides(self.experiment.config, settings.experiment, "expert"),
             seed=self.experiment.seed,
             cache_dir=default_cache_dir() if settings.cache_dir is None else Path(settings.cache_dir).expanduser(),
             retrain=settings.retrain,

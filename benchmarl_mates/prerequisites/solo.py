@@ -40,6 +40,18 @@ class RunSettings:
     retrain: bool = False
 
 
+def with_overrides(experiment_config: ExperimentConfig, overrides: Dict[str, Any], node: str) -> ExperimentConfig:
+    """``experiment_config`` with a prerequisite run's ``<node>.experiment`` overrides."""
+    fields = {f.name for f in dataclasses.fields(experiment_config)}
+    unknown = sorted(set(overrides) - fields)
+    if unknown:
+        raise ValueError(
+            f"{node}.experiment has unknown experiment fields {unknown}: use fields of "
+            f"BenchMARL's experiment config (e.g. +{node}.experiment.max_n_frames=600000)."
+        )
+    return dataclasses.replace(experiment_config, **overrides)
+
+
 def solo_phase(
     task_name: str,
     task_config: Dict[str, Any],
@@ -52,13 +64,6 @@ def solo_phase(
 ) -> PrerequisiteRun:
     """The solo phase of a multi-agent run on ``task_name`` (configured by ``task_config``)
     whose solo actor and critic are the model config dicts ``actor`` and ``critic``."""
-    fields = {f.name for f in dataclasses.fields(experiment_config)}
-    unknown = sorted(set(settings.experiment) - fields)
-    if unknown:
-        raise ValueError(
-            f"solo.experiment has unknown experiment fields {unknown}: use fields of "
-            "BenchMARL's experiment config (e.g. +solo.experiment.max_n_frames=600000)."
-        )
     return PrerequisiteRun(
         kind="solo",
         task_name=task_name,
@@ -66,7 +71,7 @@ def solo_phase(
         algorithm_config=algorithm_config,
         actor=actor,
         critic=critic,
-        experiment_config=dataclasses.replace(experiment_config, **settings.experiment),
+        experiment_config=with_overrides(experiment_config, settings.experiment, "solo"),
         seed=seed,
         cache_dir=(
             default_cache_dir()
