@@ -174,8 +174,10 @@ def copy_tensors(
         if value.shape != param.shape:
             if value.shape[:1] == (1,) and value.shape[1:] == param.shape[1:]:
                 value = value.expand_as(param)
-            elif widen_input_sizes is not None and widened_columns(value, param.shape, widen_input_sizes) is not None:
-                value = widened_columns(value, param.shape, widen_input_sizes)
+            elif widen_input_sizes is not None and (
+                wide := widened_columns(value, param.shape, widen_input_sizes)
+            ) is not None:
+                value = wide
             else:
                 raise CheckpointError(
                     f"Shape mismatch: tensor '{name}' is {tuple(param.shape)} but tensor "

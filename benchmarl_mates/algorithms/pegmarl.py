@@ -30,7 +30,6 @@ on expert and agent samples, the mean shaping term and the mean native reward.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Dict, Type
 
 import torch
@@ -44,7 +43,6 @@ from benchmarl.algorithms.common import Algorithm
 from benchmarl_mates.algorithms.ippo import MatesIppo, MatesIppoConfig
 from benchmarl_mates.algorithms.isac import MatesIsac, MatesIsacConfig
 from benchmarl_mates.prerequisites.demonstrations import Demonstrations
-from benchmarl_mates.prerequisites.run import default_cache_dir
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import profile_of
 
@@ -106,6 +104,10 @@ class PegMarl:
         action = self.action_spec[group, "action"]
         self.n_actions = None if continuous else int(action.space.n)
         width = action.shape[-1] if continuous else self.n_actions
+        # the expert's discriminator inputs, encoded once: (transitions, features) each
+        self.expert_inputs = self._inputs(
+            *(self.demonstrations[k].to(self.device) for k in ("observation", "action", "next_observation"))
+        )
         self.behaviour = Discriminator(observation + width, self.settings.hidden, self.device)
         self.transition = Discriminator(2 * observation + width, self.settings.hidden, self.device)
         self.discriminator_optimizers = {
@@ -135,7 +137,7 @@ class PegMarl:
             seed=self.experiment.seed,
             transitions=self.settings.demonstrations,
             deterministic=self.settings.deterministic_demonstrations,
-            cache_dir=default_cache_dir() if self.solo.cache_dir is None else Path(self.solo.cache_dir).expanduser(),
+            cache_dir=self.solo.cache_path(),
         )
 
     def _inputs(self, observation, action, next_observation):
@@ -158,8 +160,7 @@ class PegMarl:
             x.detach()  # the discriminators learn from the data, not through the policy
             for x in self._inputs(batch[group, "observation"], batch[group, "action"], batch["next", group, "observation"])
         ]
-        expert = self._inputs(*(self.demonstrations[k].to(self.device) for k in ("observation", "action", "next_observation")))
-        logs = self._train_discriminators([x.flatten(0, -2) for x in agent], expert)
+        logs = self._train_discriminators([x.flatten(0, -2) for x in agent], self.expert_inputs)
         with torch.no_grad():
             d = torch.sigmoid(self.behaviour(agent[0]))
             d_bar = torch.sigmoid(self.transition(agent[1]))

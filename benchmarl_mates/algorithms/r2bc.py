@@ -41,7 +41,7 @@ from benchmarl_mates.algorithms.isac import MatesIsac, MatesIsacConfig
 from benchmarl_mates.accounting import report_parameters
 from benchmarl_mates.checkpoints import CheckpointError, copy_tensors, network_state
 from benchmarl_mates.models.solo_network import model_config_from_dict
-from benchmarl_mates.prerequisites.run import default_cache_dir, PrerequisiteRun, spec_shapes
+from benchmarl_mates.prerequisites.run import PrerequisiteRun, spec_shapes
 from benchmarl_mates.prerequisites.solo import check_solo_checkpoint, RunSettings, with_overrides
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import profile_of
@@ -122,7 +122,7 @@ class R2bc:
             critic=network,
             experiment_config=with_overrides(self.experiment.config, settings.experiment, "expert"),
             seed=self.experiment.seed,
-            cache_dir=default_cache_dir() if settings.cache_dir is None else Path(settings.cache_dir).expanduser(),
+            cache_dir=settings.cache_path(),
             retrain=settings.retrain,
         )
 

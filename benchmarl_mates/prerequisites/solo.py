@@ -39,6 +39,10 @@ class RunSettings:
     cache_dir: Optional[str] = None
     retrain: bool = False
 
+    def cache_path(self) -> Path:
+        """``cache_dir``, or the default cache (``$BENCHMARL_MATES_CACHE``)."""
+        return default_cache_dir() if self.cache_dir is None else Path(self.cache_dir).expanduser()
+
 
 def with_overrides(experiment_config: ExperimentConfig, overrides: Dict[str, Any], node: str) -> ExperimentConfig:
     """``experiment_config`` with a prerequisite run's ``<node>.experiment`` overrides."""
@@ -73,11 +77,7 @@ def solo_phase(
         critic=critic,
         experiment_config=with_overrides(experiment_config, settings.experiment, "solo"),
         seed=seed,
-        cache_dir=(
-            default_cache_dir()
-            if settings.cache_dir is None
-            else Path(settings.cache_dir).expanduser()
-        ),
+        cache_dir=settings.cache_path(),
         retrain=settings.retrain,
     )
 
