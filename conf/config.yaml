@@ -21,3 +21,9 @@ defaults:
   - _self_
 
 seed: 0
+
+hydra:
+  callbacks:
+    # checks task.* of this package's tasks before the environment is built
+    mates_task_check:
+      _target_: benchmarl_mates.hydra_callbacks.TaskConfigCheck

@@ -94,3 +94,24 @@ def test_an_error_ends_with_the_packages_message(tmp_path):
                               "the solo phase, or point it at a BenchMARL checkpoints/checkpoint_<frames>.pt of the "
                               "single-agent experiment."), lines[-3:]
     assert "object_type" not in result.stderr  # not a config-resolver traceback
+
+
+@pytest.mark.parametrize(
+    "task,override,message",
+    [
+        ("vmas/navigation", "task.n_agents=0", "benchmarl_mates: task.n_agents=0: vmas/navigation needs at least one agent"),
+        ("pogema/lifelong", "task.num_agents=0", "benchmarl_mates: task.num_agents=0: pogema/lifelong needs at least one agent"),
+    ],
+)
+def test_a_team_of_no_agents_stops_before_the_environment_is_built(tmp_path, task, override, message):
+    # Classic MARL too: the check belongs to the task, and runs before BenchMARL builds the env
+    result = subprocess.run(
+        [sys.executable, "-m", "benchmarl.run", "algorithm=ippo", "model=layers/mlp", f"task={task}",
+         "experiment=ci", override, f"hydra.run.dir={tmp_path / 'run'}"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=600,
+    )
+    assert result.returncode == 1
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    assert lines[-1].startswith(message), lines[-3:]
+    assert "AssertionError" not in result.stderr
+    assert not list(tmp_path.rglob("*.pt"))

@@ -77,6 +77,11 @@ BAD_OVERRIDES = {
     "mappo": (["algorithm=mappo"], r"run under algorithm=ippo or algorithm=isac"),
     "masac": (["algorithm=masac"], r"run under algorithm=ippo or algorithm=isac"),
     "observe all goals": (["task.observe_all_goals=true"], r"observe_all_goals=True .* no single-agent counterpart"),
+    "no agents": (["task.n_agents=0"], r"task.n_agents=0: vmas/navigation needs at least one agent; set task.n_agents to 1"),
+    "more agents per goal than agents": (
+        ["task.n_agents=2", "task.agents_with_same_goal=3"],
+        r"task.agents_with_same_goal=3 must lie between 1 and task.n_agents=2",
+    ),
 }
 
 

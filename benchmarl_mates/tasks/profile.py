@@ -22,11 +22,23 @@ class TaskProfile:
             (same observation format, one agent); raises where no counterpart exists.
         solo_network: the model config dict (with ``name``) of the task's solo network.
         callbacks: the experiment callbacks that log the task's metrics.
+        check_config: raises, naming the field and a valid value, on a task config the
+            environment would reject with a bare assertion (run before the env is built).
     """
 
     counterpart: Callable[[Dict[str, Any]], Dict[str, Any]]
     solo_network: Callable[[], Dict[str, Any]]
     callbacks: Callable[[], List[Callback]] = field(default=lambda: [])
+    check_config: Callable[[Dict[str, Any]], None] = field(default=lambda config: None)
+
+
+def require_team(config: Dict[str, Any], key: str, task: str) -> None:
+    """At least one agent in ``config[key]``; the error names ``task.<key>``."""
+    if config[key] < 1:
+        raise ValueError(
+            f"task.{key}={config[key]}: {task} needs at least one agent; set task.{key} "
+            "to 1 or more (the paper uses 2-16 on VMAS, 16-192 on POGEMA)."
+        )
 
 
 def task_name(task: TaskClass) -> str:

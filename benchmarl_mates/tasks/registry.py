@@ -27,3 +27,9 @@ def profile_of(name: str) -> TaskProfile:
         "own single-agent version and pass its checkpoint as solo.checkpoint=<path> "
         "(and its network as model.backbone)."
     )
+
+
+def check_task_config(name: str, config: Dict) -> None:
+    """Runs task ``name``'s config check if the package knows the task (else nothing)."""
+    if name in PROFILES:
+        PROFILES[name].check_config(config)

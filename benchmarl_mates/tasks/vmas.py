@@ -17,7 +17,7 @@ from benchmarl.models import MlpConfig
 from benchmarl.utils import DEVICE_TYPING
 
 from benchmarl_mates.tasks.common import PackageTask
-from benchmarl_mates.tasks.profile import TaskProfile
+from benchmarl_mates.tasks.profile import require_team, TaskProfile
 
 
 class VmasDiscoveryLidarClass(VmasClass):
@@ -68,8 +68,32 @@ def discovery_counterpart(config: Dict[str, Any]) -> Dict[str, Any]:
     return {**config, "n_agents": 1, "agents_per_target": 1}
 
 
-NAVIGATION_PROFILE = TaskProfile(counterpart=navigation_counterpart, solo_network=benchmarl_mlp)
-DISCOVERY_LIDAR_PROFILE = TaskProfile(counterpart=discovery_counterpart, solo_network=benchmarl_mlp)
+def check_navigation(config: Dict[str, Any]) -> None:
+    """Team size and goal sharing as VMAS' navigation scenario asserts them."""
+    require_team(config, "n_agents", "vmas/navigation")
+    if not 1 <= config["agents_with_same_goal"] <= config["n_agents"]:
+        raise ValueError(
+            f"task.agents_with_same_goal={config['agents_with_same_goal']} must lie between 1 "
+            f"and task.n_agents={config['n_agents']}: set it to 1 (one goal per agent)."
+        )
+
+
+def check_discovery(config: Dict[str, Any]) -> None:
+    """Team size, and targets to cover."""
+    require_team(config, "n_agents", "vmas/discovery_lidar")
+    if config["n_targets"] < 1 or config["agents_per_target"] < 1:
+        raise ValueError(
+            f"task.n_targets={config['n_targets']}, task.agents_per_target="
+            f"{config['agents_per_target']}: both must be 1 or more (the paper: 7 and 2)."
+        )
+
+
+NAVIGATION_PROFILE = TaskProfile(
+    counterpart=navigation_counterpart, solo_network=benchmarl_mlp, check_config=check_navigation
+)
+DISCOVERY_LIDAR_PROFILE = TaskProfile(
+    counterpart=discovery_counterpart, solo_network=benchmarl_mlp, check_config=check_discovery
+)
 DISCOVERY_HINT = (
     "BenchMARL's vmas/discovery has the agent lidar off (19 features), so N_i is empty "
     "and MATES has nothing to adapt to; use task=vmas/discovery_lidar (31 features, "

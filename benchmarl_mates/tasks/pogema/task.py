@@ -23,7 +23,7 @@ from benchmarl.utils import _read_yaml_config, DEVICE_TYPING
 from benchmarl_mates.conf_dir import CONF_DIR
 from benchmarl_mates.tasks.common import PackageTask
 from benchmarl_mates.tasks.pogema.env import PogemaLifelongEnv
-from benchmarl_mates.tasks.profile import TaskProfile
+from benchmarl_mates.tasks.profile import require_team, TaskProfile
 
 
 def throughput(rollout: TensorDictBase) -> torch.Tensor:
@@ -120,6 +120,7 @@ LIFELONG_PROFILE = TaskProfile(
     counterpart=lifelong_counterpart,
     solo_network=follower_resnet,
     callbacks=lambda: [ThroughputLogger()],
+    check_config=lambda config: require_team(config, "num_agents", "pogema/lifelong"),
 )
 
 

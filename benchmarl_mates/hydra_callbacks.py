@@ -1,0 +1,31 @@
+"""Hydra job callback that checks the task config before BenchMARL builds the environment.
+
+BenchMARL builds the environment first thing in ``Experiment``, before any model or
+algorithm code runs, so a team size of 0 would otherwise stop in a bare VMAS assertion.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig, OmegaConf
+
+from benchmarl_mates.tasks.registry import check_task_config
+
+
+def check_job_task(config: DictConfig) -> None:
+    """The task's profile check on ``task.*`` of a job config (with its ``hydra`` node)."""
+    check_task_config(
+        config.hydra.runtime.choices.task, OmegaConf.to_container(config.task, resolve=True)
+    )
+
+
+class TaskConfigCheck(Callback):
+    """``on_job_start``: :func:`check_job_task`. Hydra turns a callback's exceptions into
+    warnings and goes on, so a failed check ends the job with its message (SystemExit)."""
+
+    def on_job_start(self, config: DictConfig, **kwargs: Any) -> None:
+        try:
+            check_job_task(config)
+        except ValueError as error:
+            raise SystemExit(f"benchmarl_mates: {error}") from error
