@@ -12,7 +12,6 @@ expert is Classic MARL trained with the same frames (cached).
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import tempfile
 from pathlib import Path
@@ -23,7 +22,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from benchmarl_mates.compose import experiment_from_overrides  # noqa: E402
-from benchmarl_mates.metrics import navigation_metrics  # noqa: E402
+from benchmarl_mates.metrics import held_out_metrics  # noqa: E402
 
 METHODS = {
     "Solo": "solo", "Classic MARL": "layers/mlp", "MATES": "mates", "MATES-NH": "mates_nh",
@@ -72,25 +71,26 @@ def main():
         experiment = experiment_from_overrides(overrides(METHODS[method], args, folder))
         if method != "Solo":
             experiment.run()
-        results[method] = navigation_metrics(experiment, episodes=args.episodes, seed=args.seed + 1000)
+        table = held_out_metrics(experiment, episodes=args.episodes, seed=args.seed + 1000)
+        results[method] = {name: values.mean().item() for name, values in table.items()}
         print(f"{method}: {results[method]}", flush=True)
 
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)
-    payload = {"settings": vars(args), "results": {m: dataclasses.asdict(r) for m, r in results.items()}}
+    payload = {"settings": vars(args), "results": results}
     (out / "learning_navigation.json").write_text(json.dumps(payload, indent=1))
-    fields = ["completion", "steps_to_goal", "collisions", "reward"]
+    fields = ["completion", "steps_to_complete", "collisions"]
     figure, axes = plt.subplots(1, len(fields), figsize=(4 * len(fields), 3.2))
     for axis, field in zip(axes, fields):
-        axis.bar(list(results), [getattr(r, field) for r in results.values()], color="tab:green")
+        axis.bar(list(results), [r[field] for r in results.values()], color="tab:green")
         axis.set_title(field.replace("_", " "))
         axis.tick_params(axis="x", rotation=30)
     figure.suptitle(f"Navigation, {args.agents} agents, {args.frames:,} frames, IPPO, seed {args.seed}")
     figure.tight_layout()
     figure.savefig(out / "learning_navigation.png", dpi=110)
-    print("\n| method | completion | steps to goal | collisions | reward |\n|---|---|---|---|---|")
+    print("\n| method | completion | steps to complete | collisions |\n|---|---|---|---|")
     for method, r in results.items():
-        print(f"| {method} | {100 * r.completion:.0f}% | {r.steps_to_goal:.1f} | {r.collisions:.1f} | {r.reward:.2f} |")
+        print(f"| {method} | {100 * r['completion']:.0f}% | {r['steps_to_complete']:.1f} | {r['collisions']:.1f} |")
     print(f"written to {out}")
 
 

@@ -69,22 +69,25 @@ def test_solo_baseline_trains_nothing(build):
 
 
 def test_navigation_metrics_are_task_metrics(build):
-    from benchmarl_mates.metrics import navigation_metrics
+    from benchmarl_mates.metrics import held_out_metrics
 
     experiment = build("solo", "vmas/navigation", "task.n_agents=1")
-    metrics = navigation_metrics(experiment, episodes=4, seed=3)
-    assert metrics.episodes == 4
-    assert 0.0 <= metrics.completion <= 1.0
-    assert metrics.collisions == 0.0  # one agent cannot collide with another
-    if metrics.completion:
-        assert 1 <= metrics.steps_to_goal <= experiment.task.config["max_steps"]
+    metrics = held_out_metrics(experiment, episodes=4, seed=3)
+    assert {name: v.shape for name, v in metrics.items()} == {
+        "steps_to_complete": (4,), "completion": (4,), "collisions": (4,)}
+    assert set(metrics["completion"].tolist()) <= {0.0, 1.0}
+    assert metrics["collisions"].eq(0).all()  # one agent cannot collide with another
+    max_steps = experiment.task.config["max_steps"]
+    assert (metrics["steps_to_complete"] <= max_steps).all() and (metrics["steps_to_complete"] >= 1).all()
+    # an episode that did not complete counts max_steps (the paper's "steps to complete")
+    assert (metrics["steps_to_complete"][metrics["completion"] == 0] == max_steps).all()
 
 
 def test_truncated_episodes_are_not_completions(build):
-    from benchmarl_mates.metrics import navigation_metrics
+    from benchmarl_mates.metrics import held_out_metrics
 
     # Five steps are too few for anyone to reach a goal: every episode is truncated.
     experiment = build("layers/mlp", "vmas/navigation", "task.max_steps=5")
-    metrics = navigation_metrics(experiment, episodes=4, seed=3)
-    assert metrics.completion == 0.0
-    assert metrics.steps_to_goal != metrics.steps_to_goal  # nan: nothing completed
+    metrics = held_out_metrics(experiment, episodes=4, seed=3)
+    assert metrics["completion"].eq(0).all()
+    assert metrics["steps_to_complete"].eq(5).all()

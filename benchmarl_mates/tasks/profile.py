@@ -1,5 +1,5 @@
 """What MATES needs to know about a task, kept with the task: its single-agent counterpart,
-its default solo network and the callbacks that log its metrics.
+its default solo network, its team-size field and the paper's metrics of it.
 
 Each task module defines its :class:`TaskProfile`; ``tasks/registry.py`` gathers them by
 BenchMARL task name ("env/task"), and algorithms ask it (``profile_of``).
@@ -12,6 +12,8 @@ from typing import Any, Callable, Dict, List
 from benchmarl.environments.common import TaskClass
 from benchmarl.experiment.callback import Callback
 
+from benchmarl_mates.tasks.metrics import EpisodeMetrics, TaskMetricsLogger
+
 
 @dataclass(frozen=True)
 class TaskProfile:
@@ -21,15 +23,26 @@ class TaskProfile:
         counterpart: multi-agent task config -> its single-agent counterpart's config
             (same observation format, one agent); raises where no counterpart exists.
         solo_network: the model config dict (with ``name``) of the task's solo network.
-        callbacks: the experiment callbacks that log the task's metrics.
+        episode_metrics: one evaluation episode -> the paper's metrics of it
+            (``tasks/metrics.py``).
+        headline: the name of the paper's metric among them (the one its figures plot).
+        higher_is_better: the headline's direction.
+        team_key: the task config field that holds the team size.
         check_config: raises, naming the field and a valid value, on a task config the
             environment would reject with a bare assertion (run before the env is built).
     """
 
     counterpart: Callable[[Dict[str, Any]], Dict[str, Any]]
     solo_network: Callable[[], Dict[str, Any]]
-    callbacks: Callable[[], List[Callback]] = field(default=lambda: [])
+    episode_metrics: EpisodeMetrics
+    headline: str
+    higher_is_better: bool
+    team_key: str = "n_agents"
     check_config: Callable[[Dict[str, Any]], None] = field(default=lambda config: None)
+
+    def callbacks(self) -> List[Callback]:
+        """The experiment callbacks that log the task's metrics at every evaluation."""
+        return [TaskMetricsLogger(self.episode_metrics)]
 
 
 def require_team(config: Dict[str, Any], key: str, task: str) -> None:

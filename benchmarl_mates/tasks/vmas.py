@@ -9,6 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass, MISSING
 from typing import Any, Callable, Dict, Optional
 
+import torch
+from tensordict import TensorDictBase
 from torchrl.envs import EnvBase
 
 from benchmarl.environments import VmasTask
@@ -17,7 +19,45 @@ from benchmarl.models import MlpConfig
 from benchmarl.utils import DEVICE_TYPING
 
 from benchmarl_mates.tasks.common import PackageTask
+from benchmarl_mates.tasks.metrics import contacts
 from benchmarl_mates.tasks.profile import require_team, TaskProfile
+
+#: VMAS counts a collision when two agents' surfaces are closer than this (both scenarios'
+#: ``min_collision_distance``); Discovery's agents have the fixed radius 0.05.
+CONTACT_GAP = 0.005
+DISCOVERY_AGENT_RADIUS = 0.05
+
+
+def _collisions(episode: TensorDictBase, radius: float) -> torch.Tensor:
+    """Agent-agent collisions (pairs x steps) from the positions (observation[..., :2])."""
+    positions = episode["next", "agents", "observation"][..., :2]
+    return contacts(positions, 2 * radius + CONTACT_GAP)
+
+
+def navigation_episode(episode: TensorDictBase, config: Dict[str, Any]) -> Dict[str, torch.Tensor]:
+    """The paper's metric, ``steps_to_complete``: steps until every agent is on its goal, which
+    ends the episode (``max_steps`` when it never happens); ``completion`` (1 if it did);
+    ``collisions`` per episode (beyond the paper: steps alone reward a collision-blind policy).
+    An episode that would complete exactly on its last step counts as not completed (VMAS
+    sets the same flag at ``max_steps``)."""
+    steps = episode.batch_size[0]
+    done = episode["next", "done"][-1].any()
+    completed = done & (steps < config["max_steps"])
+    return {
+        "steps_to_complete": torch.where(completed, steps, config["max_steps"]).float(),
+        "completion": completed.float(),
+        "collisions": _collisions(episode, config.get("agent_radius", 0.1)),
+    }
+
+
+def discovery_episode(episode: TensorDictBase, config: Dict[str, Any]) -> Dict[str, torch.Tensor]:
+    """The paper's metric, ``targets_covered`` in the episode (covered targets respawn), and
+    ``collisions`` per episode."""
+    covered = episode["next", "agents", "info", "targets_covered"][:, 0]  # the same for all agents
+    return {
+        "targets_covered": covered.float().sum(),
+        "collisions": _collisions(episode, DISCOVERY_AGENT_RADIUS),
+    }
 
 
 class VmasDiscoveryLidarClass(VmasClass):
@@ -89,10 +129,20 @@ def check_discovery(config: Dict[str, Any]) -> None:
 
 
 NAVIGATION_PROFILE = TaskProfile(
-    counterpart=navigation_counterpart, solo_network=benchmarl_mlp, check_config=check_navigation
+    counterpart=navigation_counterpart,
+    solo_network=benchmarl_mlp,
+    episode_metrics=navigation_episode,
+    headline="steps_to_complete",
+    higher_is_better=False,
+    check_config=check_navigation,
 )
 DISCOVERY_LIDAR_PROFILE = TaskProfile(
-    counterpart=discovery_counterpart, solo_network=benchmarl_mlp, check_config=check_discovery
+    counterpart=discovery_counterpart,
+    solo_network=benchmarl_mlp,
+    episode_metrics=discovery_episode,
+    headline="targets_covered",
+    higher_is_better=True,
+    check_config=check_discovery,
 )
 DISCOVERY_HINT = (
     "BenchMARL's vmas/discovery has the agent lidar off (19 features), so N_i is empty "

@@ -1,8 +1,8 @@
 """``task=pogema/lifelong``: the batched POGEMA env as a BenchMARL task, and its profile.
 
-Throughput (goals reached per step, all agents together) is logged in BenchMARL's
-evaluation logs as ``eval/agents/throughput`` by :class:`ThroughputLogger`, which MATES'
-algorithms attach from the task's profile (BenchMARL's run passes no callbacks).
+Throughput (goals reached per step, all agents together) is the paper's metric: logged in
+BenchMARL's evaluation logs as ``eval/agents/throughput`` by the profile's
+``TaskMetricsLogger`` (attached by this package's algorithms and reproduce jobs).
 The single-agent counterpart is the same maps with one agent; the solo network is the
 Follower ResNet (``conf/model/layers/pogema_resnet.yaml``).
 """
@@ -17,7 +17,6 @@ from torchrl.data import Composite
 from torchrl.envs import EnvBase
 
 from benchmarl.environments.common import TaskClass
-from benchmarl.experiment.callback import Callback
 from benchmarl.utils import _read_yaml_config, DEVICE_TYPING
 
 from benchmarl_mates.conf_dir import CONF_DIR
@@ -32,14 +31,9 @@ def throughput(rollout: TensorDictBase) -> torch.Tensor:
     return reached.sum(-1).mean(-1)
 
 
-class ThroughputLogger(Callback):
-    """Logs the mean throughput of each evaluation as ``eval/agents/throughput``."""
-
-    def on_evaluation_end(self, rollouts: List[TensorDictBase]):
-        value = torch.stack([throughput(r) for r in rollouts]).mean().item()
-        self.experiment.logger.log(
-            {"eval/agents/throughput": value}, step=self.experiment.n_iters_performed
-        )
+def throughput_episode(episode: TensorDictBase, config: Dict[str, Any]) -> Dict[str, torch.Tensor]:
+    """The paper's metric of one evaluation episode: ``throughput``."""
+    return {"throughput": throughput(episode)}
 
 
 class PogemaClass(TaskClass):
@@ -119,7 +113,10 @@ def lifelong_counterpart(config: Dict[str, Any]) -> Dict[str, Any]:
 LIFELONG_PROFILE = TaskProfile(
     counterpart=lifelong_counterpart,
     solo_network=follower_resnet,
-    callbacks=lambda: [ThroughputLogger()],
+    episode_metrics=throughput_episode,
+    headline="throughput",
+    higher_is_better=True,
+    team_key="num_agents",
     check_config=lambda config: require_team(config, "num_agents", "pogema/lifelong"),
 )
 
