@@ -15,8 +15,11 @@ algorithms hand over only those with ``requires_grad``, at the model config's ``
 from __future__ import annotations
 
 import dataclasses
+import json
+import os
 import random
 from contextlib import contextmanager
+from pathlib import Path
 from typing import Dict, Iterable, List, Optional, Tuple
 
 import numpy as np
@@ -28,6 +31,10 @@ from benchmarl_mates.prerequisites.run import spec_shapes
 from benchmarl_mates.prerequisites.solo import check_solo_checkpoint, solo_phase, RunSettings
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import PROFILES, profile_of
+
+
+#: in each experiment folder: the prerequisite checkpoints (solo, expert) the run used
+PREREQUISITES_FILE = "prerequisites.json"
 
 
 @contextmanager
@@ -83,6 +90,7 @@ class MatesAlgorithm:
     def __init__(self, solo: Dict, **kwargs):
         super().__init__(**kwargs)
         self.solo = RunSettings(**solo)
+        self.prerequisites: Dict[str, str] = {}
         frames = self.experiment_config.get_max_n_frames(self.on_policy)
         if frames <= 0:
             raise ValueError(
@@ -109,6 +117,16 @@ class MatesAlgorithm:
             checkpoint = self.solo_checkpoint(task, narrower_observation=narrower)
             for config in loading:
                 config.checkpoint = checkpoint
+            self.record_prerequisite("solo", checkpoint)
+
+    def record_prerequisite(self, kind: str, checkpoint: str) -> None:
+        """Writes ``{kind: checkpoint}`` (all so far) to ``<experiment folder>/prerequisites.json``
+        (atomically): what ``benchmarl_mates.evaluate`` passes back as ``<kind>.checkpoint``."""
+        self.prerequisites[kind] = str(Path(checkpoint).expanduser().resolve())
+        path = Path(self.experiment.folder_name) / PREREQUISITES_FILE
+        scratch = path.with_suffix(f".tmp{os.getpid()}")
+        scratch.write_text(json.dumps(self.prerequisites, indent=1))
+        scratch.replace(path)
 
     def solo_checkpoint(self, task: str, narrower_observation: bool = False) -> str:
         """``solo.checkpoint`` if given, else the solo phase's (trained now or reused),

@@ -107,6 +107,7 @@ class R2bc:
             )
         self.expert_settings = RunSettings(**expert)
         self.expert_checkpoint = self._expert_checkpoint()
+        self.record_prerequisite("expert", self.expert_checkpoint)
         self.expert_policies: Dict[str, TensorDictModule] = {}
         self.expert_counts: Dict[str, torch.Tensor] = {}
 
@@ -143,6 +144,7 @@ class R2bc:
         check_solo_checkpoint(
             checkpoint, run, groups=[group], observation=spec_shapes(self.observation_spec),
             action=spec_shapes(self.action_spec), agents=len(self.group_map[group]), kind="expert",
+            team_key=profile_of(task).team_key,
         )
         return checkpoint
 

@@ -98,6 +98,7 @@ def check_solo_checkpoint(
     narrower_observation: bool = False,
     agents: int = 1,
     kind: str = "solo",
+    team_key: Optional[str] = None,
 ) -> None:
     """Refuses a solo checkpoint that was not trained for this run, before any model is built
     (with ``kind="expert"`` and the team's ``agents``: an expert-guided baseline's expert).
@@ -107,6 +108,9 @@ def check_solo_checkpoint(
     Without one (a user's own BenchMARL run): it must hold the experience of ``agents`` agents.
     ``narrower_observation`` (full fine-tuning widens the input layer): the counterpart
     config and the observation may differ, the weights' shapes are checked when loaded.
+    ``team_key`` (an expert's): that task config field may differ. A parameter-shared expert
+    labels the agents of any team the same way (the team-size evaluation of an R2BC run
+    rebuilds it at other sizes).
     """
     trained_on = "this task's single-agent counterpart" if kind == "solo" else "this task"
     fix = (
@@ -126,11 +130,15 @@ def check_solo_checkpoint(
     if phase is not None:
         theirs = record.get("key", {})
         fields = ("task", "algorithm") if narrower_observation else ("task", "task_config", "algorithm")
+        ours_fields = phase.key_fields()
         for field_name in fields:
-            if theirs.get(field_name) != phase.key_fields()[field_name]:
+            mine, ours = theirs.get(field_name), ours_fields[field_name]
+            if field_name == "task_config" and team_key is not None and isinstance(mine, dict):
+                mine, ours = ({k: v for k, v in c.items() if k != team_key} for c in (mine, ours))
+            if mine != ours:
                 raise CheckpointError(
                     f"The {kind} checkpoint {checkpoint} was trained with another "
-                    f"{field_name} ({_differences(theirs.get(field_name), phase.key_fields()[field_name])}). {fix}"
+                    f"{field_name} ({_differences(mine, ours)}). {fix}"
                 )
     for name, shapes in (("observation", observation), ("action", action)):
         if name in record and record[name] != shapes and not (narrower_observation and name == "observation"):

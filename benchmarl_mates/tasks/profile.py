@@ -7,7 +7,7 @@ BenchMARL task name ("env/task"), and algorithms ask it (``profile_of``).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, Dict, List
+from typing import Any, Callable, Dict, List, Tuple
 
 from benchmarl.environments.common import TaskClass
 from benchmarl.experiment.callback import Callback
@@ -28,6 +28,7 @@ class TaskProfile:
         headline: the name of the paper's metric among them (the one its figures plot).
         higher_is_better: the headline's direction.
         team_key: the task config field that holds the team size.
+        eval_team_sizes: the team sizes of the paper's team-size figures.
         check_config: raises, naming the field and a valid value, on a task config the
             environment would reject with a bare assertion (run before the env is built).
     """
@@ -38,6 +39,7 @@ class TaskProfile:
     headline: str
     higher_is_better: bool
     team_key: str = "n_agents"
+    eval_team_sizes: Tuple[int, ...] = (2, 4, 8, 12, 16)
     check_config: Callable[[Dict[str, Any]], None] = field(default=lambda config: None)
 
     def callbacks(self) -> List[Callback]:

@@ -117,6 +117,7 @@ LIFELONG_PROFILE = TaskProfile(
     headline="throughput",
     higher_is_better=True,
     team_key="num_agents",
+    eval_team_sizes=(16, 32, 64, 128, 192),
     check_config=lambda config: require_team(config, "num_agents", "pogema/lifelong"),
 )
 

@@ -1,0 +1,209 @@
+"""Team-size evaluation (the paper's Fig. 3 and 4): a run's final policy, unchanged, at
+each team size, on held-out seeds, deterministic actions; mean and 95% confidence
+interval of the task's metrics per size, written as JSON, CSV and PNG.
+
+    python -m benchmarl_mates.evaluate <experiment folder or checkpoint> [--n-agents 2 4 8 12 16]
+        [--episodes 30] [--seed 1000] [--out <folder>] [--device cpu]
+    python -m benchmarl_mates.evaluate --overrides algorithm=ippo model=solo task=vmas/navigation
+
+How a policy trained with N agents runs with M: the run's Hydra overrides (its
+``.hydra/overrides.yaml``) are composed again with ``task.<team size>=M``, which builds
+the same method at M agents; its prerequisite checkpoints (``prerequisites.json``: solo,
+expert) are passed back, so nothing trains; then every loss state dict of the checkpoint
+is loaded into it. The policies are parameter-shared (``share_params``), so no tensor's
+shape depends on the team size and the load is exact (a policy with one network per agent
+is refused). ``--overrides`` builds a method that needs no training run (Solo, Random
+policy) from scratch at each size.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import re
+import tempfile
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence, Tuple
+
+import torch
+from omegaconf import OmegaConf
+from tqdm import tqdm
+
+from benchmarl.experiment import Experiment
+
+from benchmarl_mates.algorithms.common import PREREQUISITES_FILE
+from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
+from benchmarl_mates.compose import experiment_from_overrides
+from benchmarl_mates.metrics import held_out_metrics
+from benchmarl_mates.tasks.registry import profile_of
+
+#: two-sided 95% Student-t critical values by degrees of freedom (1-30); beyond, 1.96 + 2.4/df
+_T95 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
+        2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
+        2.060, 2.056, 2.052, 2.048, 2.045, 2.042)
+#: overrides an evaluation replaces: team size, folders, loggers, prerequisite checkpoints
+_REPLACED = re.compile(r"^\+?(task\.(n_agents|num_agents)|experiment\.(save_folder|loggers|create_json|"
+                       r"sampling_device|train_device|buffer_device)|solo\.checkpoint|expert\.checkpoint|hydra\..*)=")
+
+
+def mean_ci95(values: Sequence[float]) -> Tuple[float, float]:
+    """Mean and the half-width of its 95% Student-t confidence interval (0 for one value)."""
+    n = len(values)
+    mean = sum(values) / n
+    if n < 2:
+        return mean, 0.0
+    sd = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1))
+    t = _T95[n - 2] if n - 1 <= len(_T95) else 1.96 + 2.4 / (n - 1)
+    return mean, t * sd / math.sqrt(n)
+
+
+def latest_checkpoint(source: Path) -> Path:
+    """``source`` if a file, else the checkpoint of the most frames under the folder."""
+    if source.is_file():
+        return source
+    found = sorted(source.rglob("checkpoints/checkpoint_*.pt"), key=lambda p: int(p.stem.split("_")[-1]))
+    if not found:
+        raise FileNotFoundError(
+            f"No checkpoints/checkpoint_<frames>.pt under {source}: point at a BenchMARL "
+            "experiment folder (experiment.checkpoint_at_end=true) or at a checkpoint file."
+        )
+    return found[-1]
+
+
+def run_overrides(checkpoint: Path) -> List[str]:
+    """The Hydra overrides of the run that wrote ``checkpoint`` (``.hydra`` up to 3 levels
+    above its experiment folder), with the prerequisite checkpoints it used."""
+    folder = checkpoint.parent.parent
+    for parent in [folder, *folder.parents][:4]:
+        recorded = parent / ".hydra" / "overrides.yaml"
+        if recorded.is_file():
+            overrides = [o for o in OmegaConf.load(recorded) if not _REPLACED.match(o)]
+            break
+    else:
+        raise FileNotFoundError(
+            f"No .hydra/overrides.yaml up to 3 levels above {folder}: the run was not started "
+            "through Hydra (python -m benchmarl.run or reproduce/); pass its overrides with "
+            "--overrides ... instead."
+        )
+    prerequisites = folder / PREREQUISITES_FILE
+    if prerequisites.is_file():
+        overrides += [f"{kind}.checkpoint={path}" for kind, path in json.loads(prerequisites.read_text()).items()]
+    return overrides
+
+
+def load_policy(experiment: Experiment, checkpoint: Path) -> None:
+    """Loads every group's loss state dict of ``checkpoint`` into ``experiment``."""
+    state = load_checkpoint(checkpoint)
+    for group in experiment.group_map:
+        try:
+            experiment.losses[group].load_state_dict(state[f"loss_{group}"])
+        except (KeyError, RuntimeError) as error:
+            raise CheckpointError(
+                f"{checkpoint} does not load into this method at {len(experiment.group_map[group])} "
+                f"agents ({type(error).__name__}: {str(error).splitlines()[0]}). Team-size "
+                "evaluation needs parameter-shared policies (model.share_params / "
+                "experiment.share_policy_params true) of the same method."
+            ) from None
+
+
+def evaluate_team_sizes(
+    overrides: List[str],
+    checkpoint: Optional[Path],
+    sizes: Sequence[int],
+    episodes: int,
+    seed: int,
+    device: Optional[str] = None,
+) -> Dict[str, object]:
+    """``{"task", "metrics": {size: {metric: {"mean", "ci95", "n", "values"}}}}``."""
+    task = next(o.split("=", 1)[1] for o in overrides if o.startswith("task="))
+    profile = profile_of(task)
+    scratch = tempfile.mkdtemp(prefix="mates_team_eval_")
+    devices = [f"experiment.{d}_device={device}" for d in ("sampling", "train", "buffer")] if device else []
+    results = {}
+    for size in tqdm(sizes, desc="team sizes"):
+        experiment = experiment_from_overrides(
+            [*overrides, f"task.{profile.team_key}={size}", f"experiment.save_folder={scratch}",
+             "experiment.loggers=[]", "experiment.create_json=false", *devices]
+        )
+        if checkpoint is not None:
+            load_policy(experiment, checkpoint)
+        table = held_out_metrics(experiment, episodes=episodes, seed=seed)
+        results[size] = {}
+        for name, values in table.items():
+            values = values.cpu().tolist()
+            mean, ci = mean_ci95(values)
+            results[size][name] = {"mean": mean, "ci95": ci, "n": len(values), "values": values}
+        experiment.close()
+    return {"task": task, "headline": profile.headline, "metrics": results}
+
+
+def write_results(results: Dict[str, object], out: Path, title: str) -> None:
+    """``team_sizes.json``, ``team_sizes.csv`` (size, metric, mean, ci95, n), ``team_sizes.png``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "team_sizes.json").write_text(json.dumps(results, indent=1))
+    metrics = results["metrics"]
+    with open(out / "team_sizes.csv", "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["n_agents", "metric", "mean", "ci95", "n"])
+        for size, row in metrics.items():
+            for name, stats in row.items():
+                writer.writerow([size, name, stats["mean"], stats["ci95"], stats["n"]])
+    names = list(next(iter(metrics.values())))
+    figure, axes = plt.subplots(1, len(names), figsize=(4 * len(names), 3.2), squeeze=False)
+    sizes = list(metrics)
+    for axis, name in zip(axes[0], names):
+        means = [metrics[s][name]["mean"] for s in sizes]
+        cis = [metrics[s][name]["ci95"] for s in sizes]
+        axis.errorbar(sizes, means, yerr=cis, marker="o", capsize=3)
+        axis.set_xlabel("agents")
+        axis.set_title(name.replace("_", " "))
+    figure.suptitle(title)
+    figure.tight_layout()
+    figure.savefig(out / "team_sizes.png", dpi=110)
+    plt.close(figure)
+
+
+def main(argv: Optional[Sequence[str]] = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("source", nargs="?", type=Path, help="experiment folder or checkpoint file")
+    parser.add_argument("--overrides", nargs="+", help="benchmarl.run overrides of a method without training")
+    parser.add_argument("--n-agents", type=int, nargs="+", help="team sizes (default: the task's)")
+    parser.add_argument("--episodes", type=int, default=30)
+    parser.add_argument("--seed", type=int, default=1000, help="held-out seed (training uses others)")
+    parser.add_argument("--out", type=Path, help="default: <source>/team_sizes or ./team_sizes")
+    parser.add_argument("--device", help="sampling/train device (default: the run's)")
+    parser.add_argument("--threads", type=int, help="torch/OpenMP threads (set to the job's cores)")
+    args = parser.parse_args(argv)
+    if (args.source is None) == (args.overrides is None):
+        parser.error("give an experiment folder or checkpoint, or --overrides, not both")
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    if args.source is not None:
+        checkpoint = latest_checkpoint(args.source.expanduser())
+        overrides = run_overrides(checkpoint)
+        out = args.out or (checkpoint.parent.parent / "team_sizes")
+    else:
+        checkpoint, overrides = None, list(args.overrides)
+        out = args.out or Path("team_sizes")
+    task = next((o.split("=", 1)[1] for o in overrides if o.startswith("task=")), None)
+    if task is None:
+        parser.error("the overrides name no task=...")
+    sizes = args.n_agents or profile_of(task).eval_team_sizes
+    results = evaluate_team_sizes(overrides, checkpoint, sizes, args.episodes, args.seed, args.device)
+    results["source"] = str(checkpoint) if checkpoint else overrides
+    write_results(results, out, title=" ".join(o for o in overrides if "checkpoint=" not in o))
+    headline = results["headline"]
+    for size, row in results["metrics"].items():
+        stats = row[headline]
+        print(f"{size:4d} agents: {headline} {stats['mean']:.3f} +- {stats['ci95']:.3f} (n={stats['n']})")
+    print(f"written to {out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,92 @@
+"""Team-size evaluation of a run's final policy (``python -m benchmarl_mates.evaluate``)."""
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+import torch
+
+from benchmarl_mates.checkpoints import load_checkpoint
+from benchmarl_mates.compose import experiment_from_overrides
+from benchmarl_mates.evaluate import (
+    evaluate_team_sizes, latest_checkpoint, load_policy, main, mean_ci95, run_overrides,
+)
+
+
+def _hydra_run(tmp_path, *overrides):
+    run = tmp_path / "run"
+    subprocess.run(
+        [sys.executable, "-m", "benchmarl.run", "algorithm=ippo", "task=vmas/navigation", "experiment=ci",
+         *overrides, f"hydra.run.dir={run}"],
+        cwd=tmp_path, check=True, capture_output=True, timeout=900, env=dict(os.environ),
+    )
+    return run
+
+
+def _cached_runs(cache):
+    return sorted(str(p) for p in cache.rglob("checkpoint_*.pt"))
+
+
+def test_mean_ci95_is_student_t():
+    assert mean_ci95([1.0]) == (1.0, 0.0)
+    mean, ci = mean_ci95([1.0, 2.0, 3.0])  # sd 1, t(2) = 4.303
+    assert mean == 2.0 and ci == pytest.approx(4.303 / 3 ** 0.5)
+
+
+@pytest.mark.parametrize("model", ["mates", "r2bc"])
+def test_a_run_is_evaluated_at_other_team_sizes_without_training(tmp_path, solo_cache, model):
+    run = _hydra_run(tmp_path, f"model={model}")
+    checkpoint = latest_checkpoint(run)
+    overrides = run_overrides(checkpoint)
+    kinds = {"mates": ["solo"], "r2bc": ["expert"]}[model]
+    assert sorted(o.split(".")[0] for o in overrides if ".checkpoint=" in o) == kinds
+    before = _cached_runs(solo_cache)
+
+    main([str(run), "--n-agents", "2", "8", "--episodes", "3"])
+
+    assert _cached_runs(solo_cache) == before, "a prerequisite trained again"
+    (out,) = run.glob("*/team_sizes")
+    results = json.loads((out / "team_sizes.json").read_text())
+    assert results["headline"] == "steps_to_complete"
+    assert sorted(results["metrics"]) == ["2", "8"]
+    for row in results["metrics"].values():
+        assert set(row) == {"steps_to_complete", "completion", "collisions"}
+        assert all(stats["n"] == 3 and len(stats["values"]) == 3 for stats in row.values())
+    assert (out / "team_sizes.csv").read_text().startswith("n_agents,metric,mean,ci95,n")
+    assert (out / "team_sizes.png").stat().st_size > 0
+
+
+def test_the_loaded_policy_is_the_trained_one_at_another_team_size(tmp_path):
+    run = _hydra_run(tmp_path, "model=mates")
+    checkpoint = latest_checkpoint(run)
+    experiment = experiment_from_overrides(
+        [*run_overrides(checkpoint), "task.n_agents=12", f"experiment.save_folder={tmp_path}"]
+    )
+    load_policy(experiment, checkpoint)
+    saved = load_checkpoint(checkpoint)["loss_agents"]
+    loaded = experiment.losses["agents"].state_dict()
+    assert loaded.keys() == saved.keys()
+    tensors = [name for name, value in loaded.items() if isinstance(value, torch.Tensor)]
+    assert len(tensors) > 10
+    for name in tensors:
+        assert torch.equal(loaded[name], saved[name]), name
+
+
+def test_a_method_without_training_is_evaluated_from_overrides(tmp_path):
+    results = evaluate_team_sizes(
+        ["algorithm=ippo", "model=random", "task=vmas/navigation", "experiment=ci"],
+        None, sizes=[2, 4], episodes=2, seed=5,
+    )
+    assert sorted(results["metrics"]) == [2, 4]
+    assert results["metrics"][4]["completion"]["n"] == 2
+
+
+def test_a_run_without_hydra_metadata_names_the_fix(tmp_path):
+    experiment = experiment_from_overrides(
+        ["algorithm=ippo", "model=layers/mlp", "task=vmas/navigation", "experiment=ci",
+         f"experiment.save_folder={tmp_path}"]
+    )
+    experiment.run()
+    with pytest.raises(FileNotFoundError, match="was not started through Hydra .* --overrides"):
+        run_overrides(latest_checkpoint(tmp_path))
