@@ -234,3 +234,36 @@ def test_a_seed_that_is_not_a_number_is_named(tmp_path, untouched):
         experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", "seed=abc"))
     assert "could not be converted to Integer" in str(error.value.__cause__)
     assert "full_key: seed" in str(error.value.__cause__)
+
+
+def test_a_run_waits_for_another_live_process_training_the_same_key(tmp_path, capsys, monkeypatch):
+    import socket
+    import subprocess
+    import threading
+    import time
+
+    from benchmarl_mates.prerequisites import run as prerequisite_run
+
+    monkeypatch.setattr(prerequisite_run, "WAIT_POLL_S", 0.2)
+    run = solo_run(tmp_path, cache=tmp_path / "cache")
+    other = subprocess.Popen(["sleep", "2"])
+    threading.Thread(target=other.wait).start()  # reaps it when it ends (a zombie counts as alive)
+    busy = run.folder.parent / f"{run.folder.name}.tmp{socket.gethostname().replace('_', '-')}_{other.pid}"
+    busy.mkdir(parents=True)
+    start = time.monotonic()
+    run.checkpoint()
+    assert time.monotonic() - start >= 1.5
+    assert "waiting for" in capsys.readouterr().out
+    assert not busy.exists()  # its owner is gone: removed before this run trained
+
+
+def test_a_silent_scratch_folder_of_another_host_is_removed(tmp_path):
+    import os
+
+    run = solo_run(tmp_path, cache=tmp_path / "cache")
+    remote = run.folder.parent / f"{run.folder.name}.tmpother-host_123"
+    remote.mkdir(parents=True)
+    old = remote.stat().st_mtime - 3600
+    os.utime(remote, (old, old))
+    run.checkpoint()
+    assert not remote.exists()

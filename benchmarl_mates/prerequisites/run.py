@@ -7,7 +7,8 @@ frames). Its folder holds the BenchMARL run and ``run.json``, the record of what
 trained on: the checkpoint's path, the key fields, the per-agent observation and action
 shapes, the frames and the package version. Writes are atomic (a scratch folder, renamed when
 complete); scratch folders of runs whose process is gone are removed on the next run; a
-corrupt entry is reported with its path and trained again.
+run that finds another live process training the same key (parallel jobs of a sweep) waits
+for it and reuses its result; a corrupt entry is reported with its path and trained again.
 """
 from __future__ import annotations
 
@@ -16,6 +17,8 @@ import hashlib
 import json
 import os
 import shutil
+import socket
+import time
 from importlib.metadata import version
 from pathlib import Path
 from typing import Any, Dict, List, Optional
@@ -98,6 +101,29 @@ def _process_alive(pid: int) -> bool:
     except PermissionError:
         return True
     return True
+
+
+#: a scratch folder of another host counts as alive while something in it changed this recently
+REMOTE_SILENCE_S = 600
+#: how often a run waiting for another process's identical run looks again
+WAIT_POLL_S = 10
+
+
+def _scratch_owner() -> str:
+    """This process's scratch suffix: ``<host>_<pid>`` (hosts share a cache on a cluster)."""
+    return f"{socket.gethostname().replace('_', '-')}_{os.getpid()}"
+
+
+def _scratch_alive(scratch: Path) -> bool:
+    """Whether the process that owns ``scratch`` (``<key>.tmp<host>_<pid>``) still runs."""
+    owner = scratch.name.rsplit(".tmp", 1)[1]
+    host, _, pid = owner.rpartition("_")
+    if not pid.isdigit():
+        return False
+    if host in ("", socket.gethostname().replace("_", "-")):
+        return _process_alive(int(pid))
+    newest = max((p.stat().st_mtime for p in scratch.rglob("*")), default=scratch.stat().st_mtime)
+    return time.time() - newest < REMOTE_SILENCE_S
 
 
 @dataclasses.dataclass
@@ -196,12 +222,34 @@ class PrerequisiteRun:
         return checkpoint
 
     def checkpoint(self) -> Path:
-        """The run's checkpoint: reused from the cache, else trained now (and cached)."""
-        cached = None if self.retrain else self.cached_checkpoint()
-        if cached is not None:
-            print(f"[benchmarl-mates] {self.kind} phase reused: {cached}", flush=True)
-            return cached
+        """The run's checkpoint: reused from the cache (after waiting for another process
+        that is training it), else trained now (and cached)."""
+        if not self.retrain:
+            self._wait_for_others()
+            cached = self.cached_checkpoint()
+            if cached is not None:
+                print(f"[benchmarl-mates] {self.kind} phase reused: {cached}", flush=True)
+                return cached
         return self.run()
+
+    def _others_training(self) -> List[Path]:
+        own = f"{self.folder.name}.tmp{_scratch_owner()}"
+        return [
+            p for p in self.folder.parent.glob(f"{self.folder.name}.tmp*")
+            if p.name != own and _scratch_alive(p)
+        ]
+
+    def _wait_for_others(self) -> None:
+        others = self._others_training() if self.folder.parent.is_dir() else []
+        if others:
+            print(
+                f"[benchmarl-mates] {self.kind} phase: waiting for {others[0].name} (another "
+                "process training the same run) to finish",
+                flush=True,
+            )
+        while others:
+            time.sleep(WAIT_POLL_S)
+            others = self._others_training()
 
     def _scratch(self) -> Path:
         """A fresh scratch folder; those of dead processes are removed first."""
@@ -209,10 +257,9 @@ class PrerequisiteRun:
         try:
             parent.mkdir(parents=True, exist_ok=True)
             for stale in parent.glob(f"{self.folder.name}.tmp*"):
-                pid = stale.name.rsplit(".tmp", 1)[1]
-                if not pid.isdigit() or not _process_alive(int(pid)):
+                if not _scratch_alive(stale):
                     shutil.rmtree(stale, ignore_errors=True)
-            scratch = parent / f"{self.folder.name}.tmp{os.getpid()}"
+            scratch = parent / f"{self.folder.name}.tmp{_scratch_owner()}"
             shutil.rmtree(scratch, ignore_errors=True)
             scratch.mkdir()
         except PermissionError:
