@@ -44,7 +44,8 @@ _T95 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2
         2.060, 2.056, 2.052, 2.048, 2.045, 2.042)
 #: overrides an evaluation replaces: team size, folders, loggers, prerequisite checkpoints
 _REPLACED = re.compile(r"^\+?(task\.(n_agents|num_agents)|experiment\.(save_folder|loggers|create_json|"
-                       r"sampling_device|train_device|buffer_device)|solo\.checkpoint|expert\.checkpoint|hydra\..*)=")
+                       r"sampling_device|train_device|buffer_device)|solo\.checkpoint|expert\.checkpoint|"
+                       r"hydra\..*|reproduce\..*)=")
 
 
 def mean_ci95(values: Sequence[float]) -> Tuple[float, float]:
@@ -71,14 +72,15 @@ def latest_checkpoint(source: Path) -> Path:
     return found[-1]
 
 
-def run_overrides(checkpoint: Path) -> List[str]:
-    """The Hydra overrides of the run that wrote ``checkpoint`` (``.hydra`` up to 3 levels
-    above its experiment folder), with the prerequisite checkpoints it used."""
-    folder = checkpoint.parent.parent
+def run_overrides(folder: Path) -> Tuple[List[str], str]:
+    """The Hydra overrides and primary config name of the run of experiment folder
+    ``folder`` (``.hydra`` up to 3 levels above it), with the prerequisite checkpoints it
+    used (its ``prerequisites.json``)."""
     for parent in [folder, *folder.parents][:4]:
         recorded = parent / ".hydra" / "overrides.yaml"
         if recorded.is_file():
             overrides = [o for o in OmegaConf.load(recorded) if not _REPLACED.match(o)]
+            config_name = OmegaConf.load(parent / ".hydra" / "hydra.yaml").hydra.job.config_name
             break
     else:
         raise FileNotFoundError(
@@ -89,7 +91,7 @@ def run_overrides(checkpoint: Path) -> List[str]:
     prerequisites = folder / PREREQUISITES_FILE
     if prerequisites.is_file():
         overrides += [f"{kind}.checkpoint={path}" for kind, path in json.loads(prerequisites.read_text()).items()]
-    return overrides
+    return overrides, config_name
 
 
 def load_policy(experiment: Experiment, checkpoint: Path) -> None:
@@ -114,6 +116,7 @@ def evaluate_team_sizes(
     episodes: int,
     seed: int,
     device: Optional[str] = None,
+    config_name: str = "config",
 ) -> Dict[str, object]:
     """``{"task", "metrics": {size: {metric: {"mean", "ci95", "n", "values"}}}}``."""
     task = next(o.split("=", 1)[1] for o in overrides if o.startswith("task="))
@@ -124,7 +127,8 @@ def evaluate_team_sizes(
     for size in tqdm(sizes, desc="team sizes"):
         experiment = experiment_from_overrides(
             [*overrides, f"task.{profile.team_key}={size}", f"experiment.save_folder={scratch}",
-             "experiment.loggers=[]", "experiment.create_json=false", *devices]
+             "experiment.loggers=[]", "experiment.create_json=false", *devices],
+            config_name,
         )
         if checkpoint is not None:
             load_policy(experiment, checkpoint)
@@ -186,16 +190,16 @@ def main(argv: Optional[Sequence[str]] = None) -> None:
         torch.set_num_threads(args.threads)
     if args.source is not None:
         checkpoint = latest_checkpoint(args.source.expanduser())
-        overrides = run_overrides(checkpoint)
+        overrides, config_name = run_overrides(checkpoint.parent.parent)
         out = args.out or (checkpoint.parent.parent / "team_sizes")
     else:
-        checkpoint, overrides = None, list(args.overrides)
+        checkpoint, overrides, config_name = None, list(args.overrides), "config"
         out = args.out or Path("team_sizes")
     task = next((o.split("=", 1)[1] for o in overrides if o.startswith("task=")), None)
     if task is None:
         parser.error("the overrides name no task=...")
     sizes = args.n_agents or profile_of(task).eval_team_sizes
-    results = evaluate_team_sizes(overrides, checkpoint, sizes, args.episodes, args.seed, args.device)
+    results = evaluate_team_sizes(overrides, checkpoint, sizes, args.episodes, args.seed, args.device, config_name)
     results["source"] = str(checkpoint) if checkpoint else overrides
     write_results(results, out, title=" ".join(o for o in overrides if "checkpoint=" not in o))
     headline = results["headline"]

@@ -38,7 +38,8 @@ def test_mean_ci95_is_student_t():
 def test_a_run_is_evaluated_at_other_team_sizes_without_training(tmp_path, solo_cache, model):
     run = _hydra_run(tmp_path, f"model={model}")
     checkpoint = latest_checkpoint(run)
-    overrides = run_overrides(checkpoint)
+    overrides, config_name = run_overrides(checkpoint.parent.parent)
+    assert config_name == "config"
     kinds = {"mates": ["solo"], "r2bc": ["expert"]}[model]
     assert sorted(o.split(".")[0] for o in overrides if ".checkpoint=" in o) == kinds
     before = _cached_runs(solo_cache)
@@ -61,7 +62,7 @@ def test_the_loaded_policy_is_the_trained_one_at_another_team_size(tmp_path):
     run = _hydra_run(tmp_path, "model=mates")
     checkpoint = latest_checkpoint(run)
     experiment = experiment_from_overrides(
-        [*run_overrides(checkpoint), "task.n_agents=12", f"experiment.save_folder={tmp_path}"]
+        [*run_overrides(checkpoint.parent.parent)[0], "task.n_agents=12", f"experiment.save_folder={tmp_path}"]
     )
     load_policy(experiment, checkpoint)
     saved = load_checkpoint(checkpoint)["loss_agents"]
@@ -89,4 +90,4 @@ def test_a_run_without_hydra_metadata_names_the_fix(tmp_path):
     )
     experiment.run()
     with pytest.raises(FileNotFoundError, match="was not started through Hydra .* --overrides"):
-        run_overrides(latest_checkpoint(tmp_path))
+        run_overrides(latest_checkpoint(tmp_path).parent.parent)

@@ -1,0 +1,115 @@
+"""One run of a figure: ``python -m benchmarl_mates.reproduce.job [-m] <benchmarl.run overrides>``.
+
+The Hydra app of ``reproduce/fig*.sh`` (primary config ``conf/reproduce.yaml``): composes
+exactly as ``benchmarl.run`` at the chosen ``scale=ci|mini|paper``, then
+
+1. trains the run in its folder ``<reproduce.out>/runs/<scale>/<overrides>/`` with the task's
+   metric callbacks (a method with nothing to train, Solo or Random policy, is evaluated
+   once instead), unless the folder's ``status.json`` says it finished;
+2. for ``reproduce.figure=fig3|fig4``: evaluates the final policy at each team size
+   (``team_sizes.json``, ``benchmarl_mates.evaluate``), unless done.
+
+``status.json`` holds the state (running, done, failed with the error), host, pid and the
+wall time of each step; ``python -m benchmarl_mates.reproduce.progress`` reads it. Torch
+and OpenMP run on ``reproduce.threads`` threads.
+"""
+from __future__ import annotations
+
+import json
+import os
+import socket
+import time
+import traceback
+from pathlib import Path
+from typing import Any, Dict
+
+import hydra
+import torch
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig, OmegaConf
+
+from benchmarl.hydra_config import load_experiment_from_hydra
+
+from benchmarl_mates.evaluate import evaluate_team_sizes, latest_checkpoint, run_overrides, write_results
+from benchmarl_mates.tasks.registry import profile_of
+
+STATUS_FILE = "status.json"
+TEAM_SIZES_FIGURES = ("fig3", "fig4")
+
+
+def read_status(folder: Path) -> Dict[str, Any]:
+    """The run's ``status.json`` (``{}`` if none or unreadable)."""
+    try:
+        return json.loads((folder / STATUS_FILE).read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def write_status(folder: Path, **changes: Any) -> Dict[str, Any]:
+    """Merges ``changes`` into ``status.json``, atomically."""
+    status = {**read_status(folder), **changes, "host": socket.gethostname(), "pid": os.getpid()}
+    scratch = folder / f"{STATUS_FILE}.tmp{os.getpid()}"
+    scratch.write_text(json.dumps(status, indent=1))
+    scratch.replace(folder / STATUS_FILE)
+    return status
+
+
+def train(cfg: DictConfig, folder: Path) -> Dict[str, Any]:
+    """Trains (or, with nothing to train, evaluates once) the run; returns status fields."""
+    task = HydraConfig.get().runtime.choices.task
+    experiment = load_experiment_from_hydra(cfg, task_name=task, callbacks=profile_of(task).callbacks())
+    trains = any(experiment.optimizers[group] for group in experiment.group_map)
+    if trains:
+        experiment.run()
+    else:
+        experiment.evaluate()
+    experiment.close()
+    return {"trained": trains, "frames": experiment.total_frames, "experiment": str(experiment.folder_name)}
+
+
+def team_sizes(cfg: DictConfig, folder: Path) -> None:
+    """The final policy at each team size -> ``<folder>/team_sizes.{json,csv,png}``."""
+    settings = cfg.reproduce
+    status = read_status(folder)
+    # a run that trained nothing (Solo, Random policy) is rebuilt from its overrides alone
+    checkpoint = latest_checkpoint(Path(status["experiment"])) if status["trained"] else None
+    overrides, config_name = run_overrides(Path(status["experiment"]))
+    task = HydraConfig.get().runtime.choices.task
+    sizes = list(settings.team_sizes or profile_of(task).eval_team_sizes)
+    results = evaluate_team_sizes(
+        overrides, checkpoint, sizes, settings.episodes, seed=1000 + cfg.seed, config_name=config_name
+    )
+    results["source"] = str(checkpoint or overrides)
+    write_results(results, folder, title=HydraConfig.get().job.override_dirname)
+
+
+def step(folder: Path, name: str, action) -> None:
+    """Runs one step unless ``status.json`` records it done; records state and wall time."""
+    if read_status(folder).get(f"{name}_done"):
+        print(f"[reproduce] {name} done before, skipped: {folder}", flush=True)
+        return
+    write_status(folder, state=f"running {name}", started=time.time(), failed_step=None, error=None, traceback=None)
+    start = time.perf_counter()
+    try:
+        fields = action() or {}
+    except BaseException as error:
+        write_status(folder, state="failed", failed_step=name, error=f"{type(error).__name__}: {error}",
+                     traceback=traceback.format_exc(limit=8))
+        raise
+    wall = time.perf_counter() - start
+    write_status(folder, state="done", **{f"{name}_done": True, f"{name}_wall_s": wall}, **fields)
+    print(f"[reproduce] {name} done in {wall:.0f} s: {folder}", flush=True)
+
+
+@hydra.main(version_base=None, config_path="pkg://benchmarl.conf", config_name="reproduce")
+def job(cfg: DictConfig) -> None:
+    torch.set_num_threads(int(cfg.reproduce.threads))
+    folder = Path(HydraConfig.get().runtime.output_dir)
+    print(f"[reproduce] {folder}", flush=True)
+    step(folder, "train", lambda: train(cfg, folder))
+    if cfg.reproduce.figure in TEAM_SIZES_FIGURES:
+        step(folder, "team_sizes", lambda: team_sizes(cfg, folder))
+
+
+if __name__ == "__main__":
+    job()

@@ -1,0 +1,20 @@
+# @package _global_
+# Mini scale, for a 2-core machine: one seed of one cell (Navigation, IPPO, every method)
+# in about 45 minutes with 2 parallel jobs. Multi-agent phase 60k frames, solo phase 240k
+# (the solo policy must be competent before it is transferred), lr 5e-4 for every method
+# (BenchMARL's 5e-5 learns too little in 60k frames), 30 evaluation episodes.
+defaults:
+  - override /experiment: mates
+
+experiment:
+  max_n_frames: 60_000
+  lr: 5e-4
+  evaluation_interval: 12_000
+  evaluation_episodes: 30
+  create_json: true
+solo:
+  experiment:
+    max_n_frames: 240_000
+reproduce:
+  scale: mini
+  episodes: 30
