@@ -10,8 +10,9 @@ exactly as ``benchmarl.run`` at the chosen ``scale=ci|mini|paper``, then
    (``team_sizes.json``, ``benchmarl_mates.evaluate``), unless done.
 
 ``status.json`` holds the state (running, done, failed with the error), host, pid and the
-wall time of each step; ``python -m benchmarl_mates.reproduce.progress`` reads it. Torch
-and OpenMP run on ``reproduce.threads`` threads.
+wall time of each step; ``python -m benchmarl_mates.reproduce.progress`` reads it. A failed
+run is recorded and printed, not raised, so the other runs of the sweep go on (the
+launchers stop a sweep at its first exception). Torch runs on ``reproduce.threads`` threads.
 """
 from __future__ import annotations
 
@@ -83,22 +84,25 @@ def team_sizes(cfg: DictConfig, folder: Path) -> None:
     write_results(results, folder, title=HydraConfig.get().job.override_dirname)
 
 
-def step(folder: Path, name: str, action) -> None:
-    """Runs one step unless ``status.json`` records it done; records state and wall time."""
+def step(folder: Path, name: str, action) -> bool:
+    """Runs one step unless ``status.json`` records it done; records state and wall time.
+    Returns whether the step is done (``False``: it failed, recorded and printed)."""
     if read_status(folder).get(f"{name}_done"):
         print(f"[reproduce] {name} done before, skipped: {folder}", flush=True)
-        return
+        return True
     write_status(folder, state=f"running {name}", started=time.time(), failed_step=None, error=None, traceback=None)
     start = time.perf_counter()
     try:
         fields = action() or {}
-    except BaseException as error:
+    except Exception as error:
         write_status(folder, state="failed", failed_step=name, error=f"{type(error).__name__}: {error}",
                      traceback=traceback.format_exc(limit=8))
-        raise
+        print(f"[reproduce] {name} FAILED: {folder}: {type(error).__name__}: {error}", flush=True)
+        return False
     wall = time.perf_counter() - start
     write_status(folder, state="done", **{f"{name}_done": True, f"{name}_wall_s": wall}, **fields)
     print(f"[reproduce] {name} done in {wall:.0f} s: {folder}", flush=True)
+    return True
 
 
 @hydra.main(version_base=None, config_path="pkg://benchmarl.conf", config_name="reproduce")
@@ -106,8 +110,7 @@ def job(cfg: DictConfig) -> None:
     torch.set_num_threads(int(cfg.reproduce.threads))
     folder = Path(HydraConfig.get().runtime.output_dir)
     print(f"[reproduce] {folder}", flush=True)
-    step(folder, "train", lambda: train(cfg, folder))
-    if cfg.reproduce.figure in TEAM_SIZES_FIGURES:
+    if step(folder, "train", lambda: train(cfg, folder)) and cfg.reproduce.figure in TEAM_SIZES_FIGURES:
         step(folder, "team_sizes", lambda: team_sizes(cfg, folder))
 
 

@@ -1,10 +1,12 @@
 """Which runs of a reproduce sweep are done, running, failed or pending, with wall times.
 
-    python -m benchmarl_mates.reproduce.progress <runs folder> [--watch 60]
+    python -m benchmarl_mates.reproduce.progress <runs folder> [--sweeps <multirun.yaml> ...]
+        [--watch 60] [--check]
 
 The runs folder is a sweep's ``hydra.sweep.dir`` (``<reproduce.out>/runs/<scale>``). The
-expected runs are those of the last sweep launched there (its ``multirun.yaml``), each
-in the folder Hydra names by its overrides; a run's state is its ``status.json``.
+expected runs are those of the given sweeps' ``multirun.yaml`` files (default: the last
+sweep launched there), each in the folder Hydra names by its overrides; a run's state is
+its ``status.json``. ``--check`` exits 1 if a run failed or none was found.
 """
 from __future__ import annotations
 
@@ -20,10 +22,10 @@ from omegaconf import OmegaConf
 from benchmarl_mates.reproduce.job import read_status
 
 
-def expected_runs(sweep_dir: Path) -> List[Path]:
-    """The run folders of the sweep recorded in ``<sweep_dir>/multirun.yaml``, as Hydra's
-    ``override_dirname`` names them (sorted ``key=value`` lines, excluded keys left out)."""
-    recorded = OmegaConf.load(sweep_dir / "multirun.yaml")
+def expected_runs(sweep_dir: Path, multirun: Path) -> List[Path]:
+    """The run folders of the sweep recorded in ``multirun`` (a ``multirun.yaml``), as
+    Hydra's ``override_dirname`` names them (sorted ``key=value`` lines, excluded keys left out)."""
+    recorded = OmegaConf.load(multirun)
     naming = recorded.hydra.job.config.override_dirname
     choices: List[List[Tuple[str, str]]] = []
     for override in OverridesParser.create().parse_overrides(list(recorded.hydra.overrides.task)):
@@ -39,11 +41,12 @@ def expected_runs(sweep_dir: Path) -> List[Path]:
     return folders
 
 
-def progress(sweep_dir: Path) -> Dict[str, List[Tuple[Path, str, float]]]:
+def progress(sweep_dir: Path, sweeps: List[Path]) -> Dict[str, List[Tuple[Path, str, float]]]:
     """``{state: [(run folder, state detail, wall seconds so far)]}`` over the expected runs;
     state one of done, running, failed, pending."""
     table: Dict[str, List[Tuple[Path, str, float]]] = {"done": [], "running": [], "failed": [], "pending": []}
-    for folder in expected_runs(sweep_dir):
+    folders = [f for sweep in sweeps if sweep.is_file() for f in expected_runs(sweep_dir, sweep)]
+    for folder in dict.fromkeys(folders):
         status = read_status(folder)
         state = status.get("state", "pending")
         wall = sum(v for k, v in status.items() if k.endswith("_wall_s"))
@@ -55,8 +58,8 @@ def progress(sweep_dir: Path) -> Dict[str, List[Tuple[Path, str, float]]]:
     return table
 
 
-def report(sweep_dir: Path) -> Dict[str, List]:
-    table = progress(sweep_dir)
+def report(sweep_dir: Path, sweeps: List[Path]) -> Dict[str, List]:
+    table = progress(sweep_dir, sweeps)
     total = sum(len(rows) for rows in table.values())
     print(f"{sweep_dir}: " + ", ".join(f"{len(rows)} {state}" for state, rows in table.items()) + f" of {total}")
     for state, rows in table.items():
@@ -69,13 +72,18 @@ def report(sweep_dir: Path) -> Dict[str, List]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", type=Path)
+    parser.add_argument("--sweeps", type=Path, nargs="+", help="multirun.yaml files (default: <runs>/multirun.yaml)")
     parser.add_argument("--watch", type=float, help="report every this many seconds until none is pending or running")
+    parser.add_argument("--check", action="store_true", help="exit 1 if a run failed or none was found")
     args = parser.parse_args()
+    sweeps = args.sweeps or [args.runs / "multirun.yaml"]
     while True:
-        table = report(args.runs)
+        table = report(args.runs, sweeps)
         if not args.watch or not (table["pending"] or table["running"]):
-            return
+            break
         time.sleep(args.watch)
+    if args.check and (table["failed"] or not table["done"]):
+        raise SystemExit(1)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,220 @@
+"""A figure's numbers from its finished runs: raw values, the aggregated table (mean, 95%
+CI, n) and the PNG, in one folder.
+
+    python -m benchmarl_mates.reproduce.aggregate fig2|fig3|fig4 <runs folder> <figure folder>
+
+- fig2 (task completion during training): the paper's metric of the task at every
+  evaluation (the marl-eval json each run writes), x in environment frames *including
+  the solo phase*, a dashed line where the solo phase ends; a method that trains
+  nothing (Solo, Random policy) is one evaluation drawn across the plot.
+- fig3 (team sizes, baselines) and fig4 (team sizes, ablations): each run's
+  ``team_sizes.json``.
+
+Episodes of all seeds are pooled: mean and Student-t 95% CI over seeds x episodes (n).
+Cells are (algorithm, task) as in the paper; one subplot each.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+from collections import defaultdict
+from pathlib import Path
+from typing import Dict, List, Optional, Tuple
+
+from omegaconf import OmegaConf
+
+from benchmarl_mates.evaluate import mean_ci95
+from benchmarl_mates.reproduce.job import read_status
+from benchmarl_mates.tasks.registry import profile_of
+
+#: model choice -> the paper's method name
+METHOD_NAMES = {
+    "mates": "MATES", "mates_nh": "MATES-NH", "solo": "Solo", "layers/mlp": "Classic MARL",
+    "layers/pogema_resnet": "Classic MARL", "finetune": "Full fine-tuning", "pegmarl": "PegMARL",
+    "r2bc": "R2BC", "random": "Random policy", "adapter_only": "Adapter-only",
+    "frozen_random": "Frozen random backbone",
+}
+#: the methods each figure shows (Fig. 2 and 3: MATES and the baselines; Fig. 4: ablations)
+FIGURE_METHODS = {
+    "fig2": ("MATES", "MATES-NH", "Solo", "Classic MARL", "Full fine-tuning", "PegMARL", "R2BC"),
+    "fig3": ("MATES", "MATES-NH", "Solo", "Classic MARL", "Full fine-tuning", "PegMARL", "R2BC"),
+    "fig4": ("MATES", "Solo", "Random policy", "Adapter-only", "Frozen random backbone"),
+}
+
+
+class Run:
+    """A finished run folder: its cell, method label, seed and where its results are."""
+
+    def __init__(self, folder: Path):
+        self.folder = folder
+        self.status = read_status(folder)
+        overrides = dict(o.lstrip("+").split("=", 1) for o in OmegaConf.load(folder / ".hydra" / "overrides.yaml"))
+        self.algorithm, self.task = overrides["algorithm"], overrides["task"]
+        self.seed = int(overrides.get("seed", 0))
+        name = METHOD_NAMES.get(overrides["model"], overrides["model"])
+        init = overrides.get("model.adapter_init")
+        self.method = f"{name} ({init})" if init else name
+        self.base_method = name
+        self.experiment = Path(self.status["experiment"])
+
+    @property
+    def cell(self) -> str:
+        return f"{self.algorithm.upper()} {self.task}"
+
+    def solo_frames(self) -> int:
+        """Frames of the solo phase this run transferred (0 if none)."""
+        record = self.experiment / "prerequisites.json"
+        if not record.is_file() or "solo" not in json.loads(record.read_text()):
+            return 0
+        checkpoint = Path(json.loads(record.read_text())["solo"])
+        return int(json.loads((checkpoint.parent.parent.parent / "run.json").read_text())["frames"])
+
+    def evaluations(self, metric: str) -> List[Tuple[int, List[float]]]:
+        """``[(frames of the multi-agent phase, per-episode values)]`` from the marl-eval json."""
+        (log,) = [p for p in self.experiment.glob("*.json") if p.name != "prerequisites.json"]
+        data = json.loads(log.read_text())
+        (seed_data,) = [s for env in data.values() for task in env.values() for algo in task.values() for s in algo.values()]
+        steps = sorted((v for k, v in seed_data.items() if k.startswith("step_")), key=lambda v: v["step_count"])
+        return [(step["step_count"], step[metric]) for step in steps if metric in step]
+
+
+def finished_runs(runs: Path, figure: str) -> List[Run]:
+    found = []
+    for status in sorted(runs.rglob("status.json")):
+        folder = status.parent
+        state = read_status(folder)
+        if not state.get("train_done") or (figure != "fig2" and not state.get("team_sizes_done")):
+            continue
+        run = Run(folder)
+        if run.base_method in FIGURE_METHODS[figure]:
+            found.append(run)
+    return found
+
+
+def _plot(out: Path, title: str, panels: Dict[str, Dict[str, List[Tuple[float, float, float]]]],
+          xlabel: str, ylabels: Dict[str, str], vlines: Dict[str, Optional[int]], flat: Dict[str, Dict[str, float]]):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cells = sorted(panels)
+    figure, axes = plt.subplots(1, len(cells), figsize=(5 * len(cells), 3.6), squeeze=False)
+    for axis, cell in zip(axes[0], cells):
+        for method, points in sorted(panels[cell].items()):
+            xs, means, cis = zip(*points)
+            line, = axis.plot(xs, means, marker="o", markersize=3, label=method)
+            axis.fill_between(xs, [m - c for m, c in zip(means, cis)], [m + c for m, c in zip(means, cis)],
+                              color=line.get_color(), alpha=0.2)
+        for method, value in sorted(flat.get(cell, {}).items()):
+            axis.axhline(value, linestyle=":", label=method, color=f"C{len(axis.lines) % 10}")
+        if vlines.get(cell):
+            axis.axvline(vlines[cell], linestyle="--", color="grey", label="solo -> multi-agent")
+        axis.set_title(cell)
+        axis.set_xlabel(xlabel)
+        axis.set_ylabel(ylabels[cell])
+    axes[0][-1].legend(fontsize=7, loc="best")
+    figure.suptitle(title)
+    figure.tight_layout()
+    figure.savefig(out, dpi=110)
+    plt.close(figure)
+
+
+def _write_csv(path: Path, header: List[str], rows: List[list]) -> None:
+    with open(path, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(header)
+        writer.writerows(rows)
+
+
+def training_curves(runs: List[Run], out: Path) -> List[list]:
+    """Fig. 2: ``raw.csv``, ``curves.csv``, ``table.md`` (last evaluation), ``fig2.png``."""
+    pooled: Dict[Tuple[str, str], Dict[int, List[float]]] = defaultdict(lambda: defaultdict(list))
+    raw, offsets = [], {}
+    for run in runs:
+        metric = profile_of(run.task).headline
+        offset = run.solo_frames()
+        offsets[run.cell] = max(offsets.get(run.cell, 0), offset)
+        for frames, values in run.evaluations(metric):
+            pooled[(run.cell, run.method)][offset + frames] += values
+            raw += [[run.cell, run.method, run.seed, offset + frames, metric, v] for v in values]
+    _write_csv(out / "raw.csv", ["cell", "method", "seed", "frames", "metric", "value"], raw)
+    panels: Dict[str, Dict[str, list]] = defaultdict(dict)
+    flat: Dict[str, Dict[str, float]] = defaultdict(dict)
+    rows = []
+    for (cell, method), by_frames in sorted(pooled.items()):
+        points = [(frames, *mean_ci95(values)) for frames, values in sorted(by_frames.items())]
+        rows += [[cell, method, f, m, c, len(by_frames[f])] for f, m, c in points]
+        if len(points) == 1:  # trained nothing: one evaluation
+            flat[cell][method] = points[0][1]
+        else:
+            panels[cell][method] = points
+    _write_csv(out / "curves.csv", ["cell", "method", "frames", "mean", "ci95", "n"], rows)
+    headlines = {r.cell: profile_of(r.task).headline for r in runs}
+    _plot(out / "fig2.png", "Task completion during training (mean, 95% CI)",
+          {cell: panels.get(cell, {}) for cell in headlines}, "environment frames (solo phase included)",
+          {cell: h.replace("_", " ") for cell, h in headlines.items()}, offsets, flat)
+    last = {}
+    for cell, method, frames, mean, ci, n in rows:
+        last[(cell, method)] = (frames, mean, ci, n)
+    return [[cell, method, *values] for (cell, method), values in sorted(last.items())]
+
+
+def team_size_curves(runs: List[Run], out: Path, figure: str) -> List[list]:
+    """Fig. 3/4: ``raw.csv``, ``team_sizes.csv``, ``table.md``, ``<figure>.png``."""
+    pooled: Dict[Tuple[str, str], Dict[int, List[float]]] = defaultdict(lambda: defaultdict(list))
+    raw = []
+    for run in runs:
+        metric = profile_of(run.task).headline
+        results = json.loads((run.folder / "team_sizes.json").read_text())
+        for size, row in results["metrics"].items():
+            pooled[(run.cell, run.method)][int(size)] += row[metric]["values"]
+            raw += [[run.cell, run.method, run.seed, int(size), metric, v] for v in row[metric]["values"]]
+    _write_csv(out / "raw.csv", ["cell", "method", "seed", "n_agents", "metric", "value"], raw)
+    panels: Dict[str, Dict[str, list]] = defaultdict(dict)
+    rows = []
+    for (cell, method), by_size in sorted(pooled.items()):
+        points = [(size, *mean_ci95(values)) for size, values in sorted(by_size.items())]
+        panels[cell][method] = points
+        rows += [[cell, method, s, m, c, len(by_size[s])] for s, m, c in points]
+    _write_csv(out / "team_sizes.csv", ["cell", "method", "n_agents", "mean", "ci95", "n"], rows)
+    headlines = {r.cell: profile_of(r.task).headline.replace("_", " ") for r in runs}
+    title = "Team sizes: " + ("baselines" if figure == "fig3" else "ablations") + " (mean, 95% CI)"
+    _plot(out / f"{figure}.png", title, panels, "agents", headlines, {}, {})
+    return rows
+
+
+def aggregate(figure: str, runs_folder: Path, out: Path) -> Path:
+    """Writes the figure folder; returns its ``table.md``."""
+    runs = finished_runs(runs_folder, figure)
+    if not runs:
+        raise FileNotFoundError(f"No finished {figure} runs under {runs_folder}: run reproduce/{figure}.sh first.")
+    out.mkdir(parents=True, exist_ok=True)
+    if figure == "fig2":
+        rows = training_curves(runs, out)
+        header = "| cell | method | frames (incl. solo) | mean | 95% CI | n |"
+    else:
+        rows = team_size_curves(runs, out, figure)
+        header = "| cell | method | agents | mean | 95% CI | n |"
+    seeds = sorted({r.seed for r in runs})
+    lines = [f"{figure}: {len(runs)} runs, seeds {seeds}, from {runs_folder}", "", header, "|---" * 6 + "|"]
+    lines += [f"| {c} | {m} | {x:,} | {mean:.3f} | {ci:.3f} | {n} |" for c, m, x, mean, ci, n in rows]
+    table = out / "table.md"
+    table.write_text("\n".join(lines) + "\n")
+    return table
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("figure", choices=sorted(FIGURE_METHODS))
+    parser.add_argument("runs", type=Path)
+    parser.add_argument("out", type=Path)
+    args = parser.parse_args()
+    table = aggregate(args.figure, args.runs, args.out)
+    print(table.read_text())
+    print(f"written to {args.out}")
+
+
+if __name__ == "__main__":
+    main()
