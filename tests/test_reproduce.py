@@ -24,3 +24,40 @@ def test_table1_script_reproduces_the_paper_counts(tmp_path):
         "| MATES-NH | 1,186 (1.0%), paper 1,186 | 4,772 (3.3%), paper 4,772 | 8,126 (5.4%), paper 8,126 | 7,675 (3.6%), paper 7,675 | 12,706 (5.7%), paper 12,706 |",
     ):
         assert row in result.stdout, result.stdout
+
+
+def _script(tmp_path, name, *args, timeout=3000):
+    env = {**os.environ, "BENCHMARL_MATES_CACHE": str(tmp_path / "cache"),
+           "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
+    return subprocess.run(["bash", str(ROOT / "reproduce" / name), "--scale", "ci", "--out", str(tmp_path / "out"), *args],
+                          cwd=tmp_path, env=env, capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.mark.slow
+def test_the_figure_scripts_run_every_cell_at_ci_scale(tmp_path):
+    out = tmp_path / "out"
+    for figure in ("fig2", "fig3", "fig4"):
+        result = _script(tmp_path, f"{figure}.sh")
+        assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+        table = (out / figure / "ci" / "table.md").read_text()
+        assert (out / figure / "ci" / f"{figure}.png").stat().st_size > 0
+        assert (out / figure / "ci" / "raw.csv").is_file()
+        cells = {"IPPO vmas/navigation", "IPPO vmas/discovery_lidar", "IPPO pogema/lifelong",
+                 "ISAC vmas/navigation", "ISAC vmas/discovery_lidar"}
+        for cell in cells:
+            assert f"| {cell} |" in table, (figure, cell, table)
+        assert "0 failed, 0 pending" in result.stdout
+    # fig3 evaluated the runs fig2 trained; fig4 trained only its ablations
+    assert "train done before, skipped" in _script(tmp_path, "fig3.sh").stdout
+    fig4 = (out / "fig4" / "ci" / "table.md").read_text()
+    for method in ("MATES (plain)", "MATES (identity)", "Solo", "Random policy", "Adapter-only", "Frozen random backbone"):
+        assert f"| {method} |" in fig4
+
+
+@pytest.mark.slow
+def test_the_submitit_launcher_runs_a_sweep_locally(tmp_path):
+    result = _script(tmp_path, "fig4.sh", "--launcher", "submitit_local", "--algorithms", "ippo",
+                     "--tasks", "vmas/navigation")
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    assert list((tmp_path / "out" / "runs" / "ci" / ".submitit").iterdir())
+    assert "| IPPO vmas/navigation | Random policy | 4 |" in (tmp_path / "out" / "fig4" / "ci" / "table.md").read_text()

@@ -1,0 +1,58 @@
+"""The reproduce job as a Hydra multirun: run folders, status, skipping, failures, progress."""
+import json
+import re
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from benchmarl_mates.reproduce.aggregate import aggregate
+from benchmarl_mates.reproduce.progress import progress
+
+
+def _sweep(tmp_path, *overrides):
+    return subprocess.run(
+        [sys.executable, "-m", "benchmarl_mates.reproduce.job", "-m", "scale=ci", "algorithm=ippo",
+         "task=vmas/navigation", f"reproduce.out={tmp_path / 'out'}", *overrides],
+        cwd=tmp_path, capture_output=True, text=True, timeout=900, env=dict(os.environ),
+    )
+
+
+def test_a_sweep_trains_records_skips_and_goes_on_after_a_failure(tmp_path):
+    runs = tmp_path / "out" / "runs" / "ci"
+    first = _sweep(tmp_path, "model=solo,layers/mlp", "reproduce.figure=fig3", "seed=0")
+    assert first.returncode == 0, first.stderr[-3000:]
+    table = progress(runs, [runs / "multirun.yaml"])
+    assert [len(table[s]) for s in ("done", "running", "failed", "pending")] == [2, 0, 0, 0]
+    classic = runs / "algorithm=ippo,model=layers/mlp,seed=0,task=vmas/navigation"
+    status = json.loads((classic / "status.json").read_text())
+    assert status["train_done"] and status["team_sizes_done"] and status["trained"]
+    assert status["train_wall_s"] > 0
+    results = json.loads((classic / "team_sizes.json").read_text())
+    assert sorted(results["metrics"]) == ["2", "4"]  # the ci scale's team sizes
+    assert not json.loads((runs / "algorithm=ippo,model=solo,seed=0,task=vmas/navigation" / "status.json").read_text())["trained"]
+
+    again = _sweep(tmp_path, "model=solo,layers/mlp", "reproduce.figure=fig3", "seed=0")
+    assert again.stdout.count("train done before, skipped") == 2
+
+    broken = _sweep(tmp_path, "model=mates,layers/mlp", "reproduce.figure=fig2", "seed=1",
+                    f"++solo.checkpoint={tmp_path / 'missing.pt'}")
+    assert broken.returncode == 0  # the sweep went on
+    table = progress(runs, [runs / "multirun.yaml"])
+    (failed,) = table["failed"]
+    assert "mates" in str(failed[0]) and "Checkpoint not found" in failed[1]
+    assert len(table["done"]) == 1
+
+
+def test_aggregate_pools_seeds_into_the_table_and_figure(tmp_path):
+    runs = tmp_path / "out" / "runs" / "ci"
+    result = _sweep(tmp_path, "model=layers/mlp,random", "reproduce.figure=fig4", "seed=0,1")
+    assert result.returncode == 0, result.stderr[-3000:]
+    table = aggregate("fig4", runs, tmp_path / "fig4").read_text()
+    # Classic MARL is not an ablation: the two Random policy runs; 2 seeds x 2 episodes pooled
+    assert "2 runs, seeds [0, 1]" in table
+    assert re.search(r"\| IPPO vmas/navigation \| Random policy \| 4 \| [\d.]+ \| [\d.]+ \| 4 \|", table), table
+    assert "Classic MARL" not in table
+    assert (tmp_path / "fig4" / "fig4.png").stat().st_size > 0
+    curves = aggregate("fig2", runs, tmp_path / "fig2").read_text()
+    assert "| IPPO vmas/navigation | Classic MARL | 1,200 |" in curves  # the last evaluation
