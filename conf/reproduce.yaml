@@ -6,6 +6,9 @@ defaults:
   - _self_  # first: the methods' typed run schema refuses keys merged after it
   - config
   - scale: ci
+  # the sweeps vary the algorithm (Hydra composes a sweep once without its swept values,
+  # and the method hooks need one); IPPO, the paper's main algorithm, when none is given
+  - override algorithm: ippo
 
 reproduce:
   # fig2: train, logging the task metric at every evaluation; fig3, fig4: also evaluate

@@ -72,8 +72,10 @@ run_sweep() {
   echo "== $figure, scale $SCALE: $* seed=$SEEDS (launcher $LAUNCHER, $JOBS jobs x $THREADS threads)"
   python -m benchmarl_mates.reproduce.progress "$RUNS" --watch 120 > "$OUT/$figure/progress.log" 2>&1 &
   local watcher=$!
+  # seed last: Hydra varies the last override fastest, so parallel jobs differ in seed and
+  # train their own solo phases instead of waiting for the same one
   python -m benchmarl_mates.reproduce.job -m "${LAUNCH[@]}" "scale=$SCALE" "reproduce.figure=$figure" \
-    "reproduce.out=$OUT" "reproduce.threads=$THREADS" "seed=$SEEDS" "$@" "${EXTRA[@]}"
+    "reproduce.out=$OUT" "reproduce.threads=$THREADS" "$@" "${EXTRA[@]}" "seed=$SEEDS"
   kill "$watcher" 2>/dev/null || true
   SWEEP_NUMBER=$(( SWEEP_NUMBER + 1 ))
   cp "$RUNS/multirun.yaml" "$OUT/$figure/sweeps/$SWEEP_NUMBER.yaml"
