@@ -13,16 +13,21 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Dict, Tuple
+from typing import Any, Dict, Optional, Tuple
+
+from omegaconf import MISSING
 
 from benchmarl_mates.algorithms.pegmarl import PegMarlSettings
 from benchmarl_mates.prerequisites.solo import RunSettings
 
 @dataclass
 class RunSchema:
-    """Types of the run's own top-level fields, so that a bad ``seed=...`` is named."""
+    """Types of the run's own top-level fields, so that a bad ``seed=...`` is named.
+    ``solo``: the method's solo settings node if it has one; a setting given for every
+    method (``conf/scale/*.yaml``) is kept, unused, by one without (R2BC)."""
 
     seed: int = 0
+    solo: Optional[Dict[str, Any]] = MISSING
 
 
 #: Settings nodes (``conf/<name>/default.yaml``) and the dataclass each fills.

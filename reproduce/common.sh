@@ -47,6 +47,9 @@ case "$LAUNCHER" in
   *) LAUNCH=("hydra/launcher=$LAUNCHER") ;;  # e.g. mates_slurm: set reproduce.threads=<cpus_per_task>
 esac
 RUNS="$OUT/runs/$SCALE"
+# at ci scale POGEMA is shrunk (64 agents on 32 x 32 maps take minutes per ci run on one thread)
+POGEMA_SIZE=()
+if [[ "$SCALE" == ci ]]; then POGEMA_SIZE=(task.num_agents=4 task.size=12 task.episode_length=20); fi
 VMAS_TASKS=$(tr ',' '\n' <<< "$TASKS" | grep '^vmas/' | paste -sd, - || true)
 POGEMA=$(tr ',' '\n' <<< "$TASKS" | grep -c '^pogema/' || true)
 IPPO=$(tr ',' '\n' <<< "$ALGORITHMS" | grep -c '^ippo$' || true)
@@ -62,7 +65,7 @@ sweep() {
     run_sweep "$figure" "algorithm=$ALGORITHMS" "task=$VMAS_TASKS" "${models[@]//CLASSIC/$vmas_classic}"
   fi
   if [[ "$POGEMA" -gt 0 && "$IPPO" -gt 0 ]]; then
-    run_sweep "$figure" algorithm=ippo task=pogema/lifelong "${models[@]//CLASSIC/$pogema_classic}"
+    run_sweep "$figure" algorithm=ippo task=pogema/lifelong "${models[@]//CLASSIC/$pogema_classic}" "${POGEMA_SIZE[@]}"
   fi
 }
 

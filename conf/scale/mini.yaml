@@ -2,13 +2,15 @@
 # Mini scale, for a 2-core machine: one seed of one cell (Navigation, IPPO, every method)
 # in about 45 minutes with 2 parallel jobs. Multi-agent phase 60k frames, solo phase 240k
 # (the solo policy must be competent before it is transferred), lr 5e-4 for every method
-# (BenchMARL's 5e-5 learns too little in 60k frames), 30 evaluation episodes.
+# (BenchMARL's 5e-5 learns too little in 60k frames), 10 minibatch passes per 6,000-frame
+# batch (BenchMARL's 45 would take 4.5x as long), 30 evaluation episodes.
 defaults:
   - override /experiment: mates
 
 experiment:
   max_n_frames: 60_000
   lr: 5e-4
+  on_policy_n_minibatch_iters: 10
   evaluation_interval: 12_000
   evaluation_episodes: 30
   create_json: true
