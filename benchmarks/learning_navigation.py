@@ -3,7 +3,7 @@
 the paper's task metrics on held-out episodes.
 
     python benchmarks/learning_navigation.py [--frames 120000] [--solo-frames 300000]
-        [--agents 8] [--lr 5e-5] [--adapter-init plain] [--minibatch-iters 10]
+        [--agents 8] [--lr 5e-5] [--adapter-init identity] [--minibatch-iters 10]
 
 Writes benchmarks/results/learning_navigation.{json,png}. The solo phase runs once
 (cached) and is shared by MATES, MATES-NH, Solo and PegMARL (its demonstrations); R2BC's
@@ -58,7 +58,7 @@ def main():
     parser.add_argument("--solo-frames", type=int, default=300_000)
     parser.add_argument("--agents", type=int, default=8)
     parser.add_argument("--lr", type=float, default=5e-5)
-    parser.add_argument("--adapter-init", default="plain")
+    parser.add_argument("--adapter-init", default="identity")
     parser.add_argument("--minibatch-iters", type=int, default=10)
     parser.add_argument("--episodes", type=int, default=30)
     parser.add_argument("--seed", type=int, default=0)

@@ -39,8 +39,12 @@ def test_identity_adapter_starts_as_the_solo_policy(build):
         assert torch.equal(adapted, solo)
 
 
+def test_the_default_adapter_is_the_identity_one(build):
+    assert build().model_config.adapter_init == "identity"
+
+
 def test_plain_adapter_is_not_the_identity(build):
-    experiment = build()
+    experiment = build("mates", "vmas/navigation", "model.adapter_init=plain")
     batch = _rollout(experiment)
     (mates,) = [m for m in experiment.policy.modules() if isinstance(m, MatesMlp)]
     with torch.no_grad():

@@ -30,7 +30,8 @@ class Mates(RoleModel, Model):
         backbone (dict): the solo network's model config.
         checkpoint (str): the solo experiment's BenchMARL checkpoint.
         train_head (bool): train the backbone's last layer (MATES critic) or not (MATES-NH).
-        adapter_init (str): ``plain`` (paper) or ``identity`` (residual, zero last layer).
+        adapter_init (str): ``identity`` (residual, zero last layer; the default) or ``plain``
+            (the paper's).
         random_backbone (bool): a frozen randomly initialised backbone instead of the solo
             network (ablation).
         check_finite (bool): stop at the first non-finite input, naming its key and agents.

@@ -20,7 +20,7 @@ import csv
 import json
 from collections import defaultdict
 from pathlib import Path
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Optional, Sequence, Tuple
 
 from omegaconf import OmegaConf
 
@@ -92,28 +92,34 @@ def finished_runs(runs: Path, figure: str) -> List[Run]:
     return found
 
 
-def _plot(out: Path, title: str, panels: Dict[str, Dict[str, List[Tuple[float, float, float]]]],
-          xlabel: str, ylabels: Dict[str, str], vlines: Dict[str, Optional[int]], flat: Dict[str, Dict[str, float]]):
+def _plot(out: Path, title: str, panels: Dict[Tuple[str, str], Dict[str, List[Tuple[float, float, float]]]],
+          xlabel: str, vlines: Dict[str, Optional[int]], flat: Dict[Tuple[str, str], Dict[str, float]],
+          headlines: Sequence[str]):
+    """One subplot per (metric, cell): rows are metrics (the paper's first), columns
+    cells; lines with CI bands."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    cells = sorted(panels)
-    figure, axes = plt.subplots(1, len(cells), figsize=(5 * len(cells), 3.6), squeeze=False)
-    for axis, cell in zip(axes[0], cells):
-        for method, points in sorted(panels[cell].items()):
-            xs, means, cis = zip(*points)
-            line, = axis.plot(xs, means, marker="o", markersize=3, label=method)
-            axis.fill_between(xs, [m - c for m, c in zip(means, cis)], [m + c for m, c in zip(means, cis)],
-                              color=line.get_color(), alpha=0.2)
-        for method, value in sorted(flat.get(cell, {}).items()):
-            axis.axhline(value, linestyle=":", label=method, color=f"C{len(axis.lines) % 10}")
-        if vlines.get(cell):
-            axis.axvline(vlines[cell], linestyle="--", color="grey", label="solo -> multi-agent")
-        axis.set_title(cell)
-        axis.set_xlabel(xlabel)
-        axis.set_ylabel(ylabels[cell])
+    metrics = sorted({m for m, _ in panels} | {m for m, _ in flat}, key=lambda m: (m not in headlines, m))
+    cells = sorted({c for _, c in panels} | {c for _, c in flat})
+    figure, axes = plt.subplots(len(metrics), len(cells), figsize=(5 * len(cells), 3.4 * len(metrics)), squeeze=False)
+    for row, metric in enumerate(metrics):
+        for column, cell in enumerate(cells):
+            axis = axes[row][column]
+            for method, points in sorted(panels.get((metric, cell), {}).items()):
+                xs, means, cis = zip(*points)
+                line, = axis.plot(xs, means, marker="o", markersize=3, label=method)
+                axis.fill_between(xs, [m - c for m, c in zip(means, cis)], [m + c for m, c in zip(means, cis)],
+                                  color=line.get_color(), alpha=0.2)
+            for method, value in sorted(flat.get((metric, cell), {}).items()):
+                axis.axhline(value, linestyle=":", label=method, color=f"C{len(axis.lines) % 10}")
+            if vlines.get(cell):
+                axis.axvline(vlines[cell], linestyle="--", color="grey", label="solo -> multi-agent")
+            axis.set_title(cell)
+            axis.set_xlabel(xlabel)
+            axis.set_ylabel(metric.replace("_", " "))
     axes[0][-1].legend(fontsize=7, loc="best")
     figure.suptitle(title)
     figure.tight_layout()
@@ -140,48 +146,50 @@ def training_curves(runs: List[Run], out: Path) -> List[list]:
             pooled[(run.cell, run.method)][offset + frames] += values
             raw += [[run.cell, run.method, run.seed, offset + frames, metric, v] for v in values]
     _write_csv(out / "raw.csv", ["cell", "method", "seed", "frames", "metric", "value"], raw)
-    panels: Dict[str, Dict[str, list]] = defaultdict(dict)
-    flat: Dict[str, Dict[str, float]] = defaultdict(dict)
+    panels: Dict[Tuple[str, str], Dict[str, list]] = defaultdict(dict)
+    flat: Dict[Tuple[str, str], Dict[str, float]] = defaultdict(dict)
+    headlines = {r.cell: profile_of(r.task).headline for r in runs}
     rows = []
     for (cell, method), by_frames in sorted(pooled.items()):
         points = [(frames, *mean_ci95(values)) for frames, values in sorted(by_frames.items())]
-        rows += [[cell, method, f, m, c, len(by_frames[f])] for f, m, c in points]
+        rows += [[cell, method, headlines[cell], f, m, c, len(by_frames[f])] for f, m, c in points]
         if len(points) == 1:  # trained nothing: one evaluation
-            flat[cell][method] = points[0][1]
+            flat[(headlines[cell], cell)][method] = points[0][1]
         else:
-            panels[cell][method] = points
-    _write_csv(out / "curves.csv", ["cell", "method", "frames", "mean", "ci95", "n"], rows)
-    headlines = {r.cell: profile_of(r.task).headline for r in runs}
-    _plot(out / "fig2.png", "Task completion during training (mean, 95% CI)",
-          {cell: panels.get(cell, {}) for cell in headlines}, "environment frames (solo phase included)",
-          {cell: h.replace("_", " ") for cell, h in headlines.items()}, offsets, flat)
+            panels[(headlines[cell], cell)][method] = points
+    _write_csv(out / "curves.csv", ["cell", "method", "metric", "frames", "mean", "ci95", "n"], rows)
+    _plot(out / "fig2.png", "Task completion during training (mean, 95% CI)", panels,
+          "environment frames (solo phase included)", offsets, flat, list(headlines.values()))
     last = {}
-    for cell, method, frames, mean, ci, n in rows:
-        last[(cell, method)] = (frames, mean, ci, n)
+    for cell, method, metric, frames, mean, ci, n in rows:
+        last[(cell, method)] = (metric, frames, mean, ci, n)
     return [[cell, method, *values] for (cell, method), values in sorted(last.items())]
 
 
 def team_size_curves(runs: List[Run], out: Path, figure: str) -> List[list]:
-    """Fig. 3/4: ``raw.csv``, ``team_sizes.csv``, ``table.md``, ``<figure>.png``."""
-    pooled: Dict[Tuple[str, str], Dict[int, List[float]]] = defaultdict(lambda: defaultdict(list))
+    """Fig. 3/4: ``raw.csv``, ``team_sizes.csv``, ``table.md``, ``<figure>.png``; every
+    metric of the task (the headline first), one row of subplots each."""
+    pooled: Dict[Tuple[str, str, str], Dict[int, List[float]]] = defaultdict(lambda: defaultdict(list))
     raw = []
     for run in runs:
-        metric = profile_of(run.task).headline
         results = json.loads((run.folder / "team_sizes.json").read_text())
         for size, row in results["metrics"].items():
-            pooled[(run.cell, run.method)][int(size)] += row[metric]["values"]
-            raw += [[run.cell, run.method, run.seed, int(size), metric, v] for v in row[metric]["values"]]
+            for metric, stats in row.items():
+                pooled[(run.cell, run.method, metric)][int(size)] += stats["values"]
+                raw += [[run.cell, run.method, run.seed, int(size), metric, v] for v in stats["values"]]
     _write_csv(out / "raw.csv", ["cell", "method", "seed", "n_agents", "metric", "value"], raw)
-    panels: Dict[str, Dict[str, list]] = defaultdict(dict)
+    headlines = {r.cell: profile_of(r.task).headline for r in runs}
+    panels: Dict[Tuple[str, str], Dict[str, list]] = defaultdict(dict)
     rows = []
-    for (cell, method), by_size in sorted(pooled.items()):
+    order = lambda key: (key[0], key[2] != headlines[key[0]], key[2], key[1])  # noqa: E731
+    for (cell, method, metric) in sorted(pooled, key=order):
+        by_size = pooled[(cell, method, metric)]
         points = [(size, *mean_ci95(values)) for size, values in sorted(by_size.items())]
-        panels[cell][method] = points
-        rows += [[cell, method, s, m, c, len(by_size[s])] for s, m, c in points]
-    _write_csv(out / "team_sizes.csv", ["cell", "method", "n_agents", "mean", "ci95", "n"], rows)
-    headlines = {r.cell: profile_of(r.task).headline.replace("_", " ") for r in runs}
+        panels[(metric, cell)][method] = points
+        rows += [[cell, method, metric, s, m, c, len(by_size[s])] for s, m, c in points]
+    _write_csv(out / "team_sizes.csv", ["cell", "method", "metric", "n_agents", "mean", "ci95", "n"], rows)
     title = "Team sizes: " + ("baselines" if figure == "fig3" else "ablations") + " (mean, 95% CI)"
-    _plot(out / f"{figure}.png", title, panels, "agents", headlines, {}, {})
+    _plot(out / f"{figure}.png", title, panels, "agents", {}, {}, list(headlines.values()))
     return rows
 
 
@@ -193,13 +201,13 @@ def aggregate(figure: str, runs_folder: Path, out: Path) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     if figure == "fig2":
         rows = training_curves(runs, out)
-        header = "| cell | method | frames (incl. solo) | mean | 95% CI | n |"
+        header = "| cell | method | metric | frames (incl. solo) | mean | 95% CI | n |"
     else:
         rows = team_size_curves(runs, out, figure)
-        header = "| cell | method | agents | mean | 95% CI | n |"
+        header = "| cell | method | metric | agents | mean | 95% CI | n |"
     seeds = sorted({r.seed for r in runs})
-    lines = [f"{figure}: {len(runs)} runs, seeds {seeds}, from {runs_folder}", "", header, "|---" * 6 + "|"]
-    lines += [f"| {c} | {m} | {x:,} | {mean:.3f} | {ci:.3f} | {n} |" for c, m, x, mean, ci, n in rows]
+    lines = [f"{figure}: {len(runs)} runs, seeds {seeds}, from {runs_folder}", "", header, "|---" * 7 + "|"]
+    lines += [f"| {c} | {m} | {k} | {x:,} | {mean:.3f} | {ci:.3f} | {n} |" for c, m, k, x, mean, ci, n in rows]
     table = out / "table.md"
     table.write_text("\n".join(lines) + "\n")
     return table

@@ -27,7 +27,7 @@ from typing import Any, Dict
 import hydra
 import torch
 from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 from benchmarl.hydra_config import load_experiment_from_hydra
 

@@ -9,9 +9,12 @@ backbone: null
 checkpoint: null
 # Train the backbone's last layer (for critics: MATES' value head)
 train_head: false
-# plain: the paper's adapter; identity: x + C(x) with the last layer zeroed, so the
-# MATES policy equals the solo policy when multi-agent training starts
-adapter_init: plain
+# identity: x + C(x) with the last layer zeroed, so the MATES policy equals the solo
+# policy when multi-agent training starts; plain: the paper's adapter C(x), freshly
+# initialised. identity is the default because the evidence supports it: on Navigation
+# (IPPO, 60k frames, seeds 0-2, reproduce/fig3.sh --scale mini) plain completed 0% of the
+# episodes at every team size, identity about 100% (README, "Reproducing the paper").
+adapter_init: identity
 # Flat observations (MatesMlp): Linear(d, 64) -> Tanh -> Linear(64, d)
 adapter_num_cells: [64]
 adapter_activation_class: torch.nn.Tanh

@@ -4,7 +4,7 @@ name: mates_cnn
 backbone: null
 checkpoint: null
 train_head: false
-adapter_init: plain
+adapter_init: identity
 adapter_channels: 32
 random_backbone: false
 q_slot: null

@@ -4,7 +4,7 @@ name: mates_mlp
 backbone: null
 checkpoint: null
 train_head: false
-adapter_init: plain
+adapter_init: identity
 adapter_num_cells: [64]
 adapter_activation_class: torch.nn.Tanh
 random_backbone: false
