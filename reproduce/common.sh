@@ -8,13 +8,15 @@
 #   --tasks vmas/navigation,vmas/discovery_lidar,pogema/lifelong
 #                           default: ci and paper all three; mini vmas/navigation
 #                           (the cells are algorithms x VMAS tasks, and IPPO x POGEMA)
+#   --team N                training team of the VMAS cells; default 8, the paper's
+#                           (BenchMARL's Navigation default is 3; POGEMA keeps its 64)
 #   --launcher joblib|submitit_local|mates_slurm   default joblib
 #   --jobs N                parallel jobs (joblib); default 2 (1 on one core)
 #   --out DIR               default reproduce/results
 #   anything else           passed to every job as a Hydra override
 set -euo pipefail
 
-SCALE=ci SEEDS="" ALGORITHMS="" TASKS="" LAUNCHER=joblib JOBS="" OUT=reproduce/results
+SCALE=ci SEEDS="" ALGORITHMS="" TASKS="" TEAM=8 LAUNCHER=joblib JOBS="" OUT=reproduce/results
 EXTRA=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
@@ -22,10 +24,11 @@ while [[ $# -gt 0 ]]; do
     --seeds) SEEDS=$2; shift 2 ;;
     --algorithms) ALGORITHMS=$2; shift 2 ;;
     --tasks) TASKS=$2; shift 2 ;;
+    --team) TEAM=$2; shift 2 ;;
     --launcher) LAUNCHER=$2; shift 2 ;;
     --jobs) JOBS=$2; shift 2 ;;
     --out) OUT=$2; shift 2 ;;
-    -h|--help) sed -n '3,16p' "${BASH_SOURCE[0]}"; exit 0 ;;
+    -h|--help) sed -n '3,18p' "${BASH_SOURCE[0]}"; exit 0 ;;
     *) EXTRA+=("$1"); shift ;;
   esac
 done
@@ -62,7 +65,7 @@ sweep() {
   local figure=$1 vmas_classic=$2 pogema_classic=$3; shift 3
   local models=("$@")
   if [[ -n "$VMAS_TASKS" ]]; then
-    run_sweep "$figure" "algorithm=$ALGORITHMS" "task=$VMAS_TASKS" "${models[@]//CLASSIC/$vmas_classic}"
+    run_sweep "$figure" "algorithm=$ALGORITHMS" "task=$VMAS_TASKS" "task.n_agents=$TEAM" "${models[@]//CLASSIC/$vmas_classic}"
   fi
   if [[ "$POGEMA" -gt 0 && "$IPPO" -gt 0 ]]; then
     run_sweep "$figure" algorithm=ippo task=pogema/lifelong "${models[@]//CLASSIC/$pogema_classic}" "${POGEMA_SIZE[@]}"

@@ -1,9 +1,9 @@
 # @package _global_
-# Mini scale, for a 2-core machine: one seed of one cell (Navigation, IPPO, every method)
-# in about 45 minutes with 2 parallel jobs. Multi-agent phase 60k frames, solo phase 240k
-# (the solo policy must be competent before it is transferred), lr 5e-4 for every method
-# (BenchMARL's 5e-5 learns too little in 60k frames), 10 minibatch passes per 6,000-frame
-# batch (BenchMARL's 45 would take 4.5x as long), 30 evaluation episodes.
+# Mini scale, for a 2-core machine: Navigation with IPPO, every method. Multi-agent phase
+# 60k frames, solo phase 240k (the solo policy must be competent before it is
+# transferred), lr 5e-4 for every method (BenchMARL's 5e-5 learns too little in 60k
+# frames), 10 minibatch passes per 6,000-frame batch (BenchMARL's 45 would take 4.5x as
+# long), 30 evaluation episodes. Measured with a team of 3: Fig. 2-4, 3 seeds, 53 min.
 defaults:
   - override /experiment: mates
 
