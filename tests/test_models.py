@@ -9,7 +9,9 @@ def _rollout(experiment, steps=4):
 
 
 def test_gradients_reach_the_adapters_through_the_frozen_backbone(build):
-    experiment = build()
+    # plain: with the default identity adapter the zeroed last layer holds back the first
+    # layer's gradient at step 0 (tested below)
+    experiment = build("mates", "vmas/navigation", "model.adapter_init=plain")
     loss = experiment.losses["agents"]
     batch = _rollout(experiment)
     actor = loss.actor_network
@@ -95,3 +97,13 @@ def test_truncated_episodes_are_not_completions(build):
     metrics = held_out_metrics(experiment, episodes=4, seed=3)
     assert metrics["completion"].eq(0).all()
     assert metrics["steps_to_complete"].eq(5).all()
+
+
+def test_the_identity_adapter_trains_its_last_layer_first(build):
+    experiment = build()
+    actor = experiment.losses["agents"].actor_network
+    actor(_rollout(experiment).clone())["agents", "loc"].sum().backward()
+    grads = {n: p.grad for n, p in actor.named_parameters() if p.requires_grad}
+    first, last = sorted(n for n in grads if n.endswith("weight"))
+    assert grads[last].abs().sum() > 0  # the zeroed layer moves at once
+    assert grads[first].abs().sum() == 0  # the first follows once the last is non-zero

@@ -60,4 +60,4 @@ def test_the_submitit_launcher_runs_a_sweep_locally(tmp_path):
                      "--tasks", "vmas/navigation")
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     assert list((tmp_path / "out" / "runs" / "ci" / ".submitit").iterdir())
-    assert "| IPPO vmas/navigation | Random policy | 4 |" in (tmp_path / "out" / "fig4" / "ci" / "table.md").read_text()
+    assert "| IPPO vmas/navigation | Random policy | steps_to_complete | 4 |" in (tmp_path / "out" / "fig4" / "ci" / "table.md").read_text()

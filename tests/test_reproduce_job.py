@@ -51,8 +51,8 @@ def test_aggregate_pools_seeds_into_the_table_and_figure(tmp_path):
     table = aggregate("fig4", runs, tmp_path / "fig4").read_text()
     # Classic MARL is not an ablation: the two Random policy runs; 2 seeds x 2 episodes pooled
     assert "2 runs, seeds [0, 1]" in table
-    assert re.search(r"\| IPPO vmas/navigation \| Random policy \| 4 \| [\d.]+ \| [\d.]+ \| 4 \|", table), table
+    assert re.search(r"\| IPPO vmas/navigation \| Random policy \| steps_to_complete \| 4 \| [\d.]+ \| [\d.]+ \| 4 \|", table), table
     assert "Classic MARL" not in table
     assert (tmp_path / "fig4" / "fig4.png").stat().st_size > 0
     curves = aggregate("fig2", runs, tmp_path / "fig2").read_text()
-    assert "| IPPO vmas/navigation | Classic MARL | 1,200 |" in curves  # the last evaluation
+    assert "| IPPO vmas/navigation | Classic MARL | steps_to_complete | 1,200 |" in curves  # the last evaluation
