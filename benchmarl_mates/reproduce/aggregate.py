@@ -65,9 +65,10 @@ class Run:
     def solo_frames(self) -> int:
         """Frames of the solo phase this run transferred (0 if none)."""
         record = self.experiment / "prerequisites.json"
-        if not record.is_file() or "solo" not in json.loads(record.read_text()):
+        prerequisites = json.loads(record.read_text()) if record.is_file() else {}
+        if "solo" not in prerequisites:
             return 0
-        checkpoint = Path(json.loads(record.read_text())["solo"])
+        checkpoint = Path(prerequisites["solo"])
         return int(json.loads((checkpoint.parent.parent.parent / "run.json").read_text())["frames"])
 
     def evaluations(self, metric: str) -> List[Tuple[int, List[float]]]:

@@ -26,18 +26,17 @@ class TaskProfile:
         episode_metrics: one evaluation episode -> the paper's metrics of it
             (``tasks/metrics.py``).
         headline: the name of the paper's metric among them (the one its figures plot).
-        higher_is_better: the headline's direction.
         team_key: the task config field that holds the team size.
         eval_team_sizes: the team sizes of the paper's team-size figures.
         check_config: raises, naming the field and a valid value, on a task config the
-            environment would reject with a bare assertion (run before the env is built).
+            environment would reject with a bare assertion (run before the env is built,
+            after the team size check that every task gets, ``require_team``).
     """
 
     counterpart: Callable[[Dict[str, Any]], Dict[str, Any]]
     solo_network: Callable[[], Dict[str, Any]]
     episode_metrics: EpisodeMetrics
     headline: str
-    higher_is_better: bool
     team_key: str = "n_agents"
     eval_team_sizes: Tuple[int, ...] = (2, 4, 8, 12, 16)
     check_config: Callable[[Dict[str, Any]], None] = field(default=lambda config: None)

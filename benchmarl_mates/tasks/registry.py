@@ -4,7 +4,7 @@ from __future__ import annotations
 from typing import Dict
 
 from benchmarl_mates.tasks.pogema.task import LIFELONG_PROFILE
-from benchmarl_mates.tasks.profile import TaskProfile
+from benchmarl_mates.tasks.profile import require_team, TaskProfile
 from benchmarl_mates.tasks.vmas import DISCOVERY_LIDAR_PROFILE, DISCOVERY_HINT, NAVIGATION_PROFILE
 
 PROFILES: Dict[str, TaskProfile] = {
@@ -30,6 +30,8 @@ def profile_of(name: str) -> TaskProfile:
 
 
 def check_task_config(name: str, config: Dict) -> None:
-    """Runs task ``name``'s config check if the package knows the task (else nothing)."""
+    """Checks the team size and runs task ``name``'s config check if the package knows
+    the task (else nothing)."""
     if name in PROFILES:
+        require_team(config, PROFILES[name].team_key, name)
         PROFILES[name].check_config(config)

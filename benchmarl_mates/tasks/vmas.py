@@ -20,7 +20,7 @@ from benchmarl.utils import DEVICE_TYPING
 
 from benchmarl_mates.tasks.common import PackageTask
 from benchmarl_mates.tasks.metrics import contacts
-from benchmarl_mates.tasks.profile import require_team, TaskProfile
+from benchmarl_mates.tasks.profile import TaskProfile
 
 #: VMAS counts a collision when two agents' surfaces are closer than this (both scenarios'
 #: ``min_collision_distance``); Discovery's agents have the fixed radius 0.05.
@@ -109,8 +109,7 @@ def discovery_counterpart(config: Dict[str, Any]) -> Dict[str, Any]:
 
 
 def check_navigation(config: Dict[str, Any]) -> None:
-    """Team size and goal sharing as VMAS' navigation scenario asserts them."""
-    require_team(config, "n_agents", "vmas/navigation")
+    """Goal sharing as VMAS' navigation scenario asserts it."""
     if not 1 <= config["agents_with_same_goal"] <= config["n_agents"]:
         raise ValueError(
             f"task.agents_with_same_goal={config['agents_with_same_goal']} must lie between 1 "
@@ -119,8 +118,7 @@ def check_navigation(config: Dict[str, Any]) -> None:
 
 
 def check_discovery(config: Dict[str, Any]) -> None:
-    """Team size, and targets to cover."""
-    require_team(config, "n_agents", "vmas/discovery_lidar")
+    """Targets to cover."""
     if config["n_targets"] < 1 or config["agents_per_target"] < 1:
         raise ValueError(
             f"task.n_targets={config['n_targets']}, task.agents_per_target="
@@ -133,7 +131,6 @@ NAVIGATION_PROFILE = TaskProfile(
     solo_network=benchmarl_mlp,
     episode_metrics=navigation_episode,
     headline="steps_to_complete",
-    higher_is_better=False,
     check_config=check_navigation,
 )
 DISCOVERY_LIDAR_PROFILE = TaskProfile(
@@ -141,7 +138,6 @@ DISCOVERY_LIDAR_PROFILE = TaskProfile(
     solo_network=benchmarl_mlp,
     episode_metrics=discovery_episode,
     headline="targets_covered",
-    higher_is_better=True,
     check_config=check_discovery,
 )
 DISCOVERY_HINT = (

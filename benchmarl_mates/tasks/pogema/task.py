@@ -22,7 +22,7 @@ from benchmarl.utils import _read_yaml_config, DEVICE_TYPING
 from benchmarl_mates.conf_dir import CONF_DIR
 from benchmarl_mates.tasks.common import PackageTask
 from benchmarl_mates.tasks.pogema.env import PogemaLifelongEnv
-from benchmarl_mates.tasks.profile import require_team, TaskProfile
+from benchmarl_mates.tasks.profile import TaskProfile
 
 
 def throughput(rollout: TensorDictBase) -> torch.Tensor:
@@ -115,10 +115,8 @@ LIFELONG_PROFILE = TaskProfile(
     solo_network=follower_resnet,
     episode_metrics=throughput_episode,
     headline="throughput",
-    higher_is_better=True,
     team_key="num_agents",
     eval_team_sizes=(16, 32, 64, 128, 192),
-    check_config=lambda config: require_team(config, "num_agents", "pogema/lifelong"),
 )
 
 
