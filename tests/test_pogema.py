@@ -27,9 +27,9 @@ def _env_on(agents_xy, targets_xy, episode_length=20):
     env = PogemaLifelongEnv(num_envs=1, num_agents=len(agents_xy), size=8, num_maps=1, episode_length=episode_length)
     config = GridConfig(map=MAP, agents_xy=agents_xy, targets_xy=targets_xy, on_target="restart", obs_radius=5, seed=0, collision_system="soft", max_episode_steps=episode_length)
     pogema = _PogemaLifeLongNoObservation(config)
-    pogema.reset()
+    env.start(0, pogema)
     env._maps = [pogema.grid.get_obstacles(ignore_borders=True)]
-    env._paths, env._envs = [None], [pogema]
+    env._paths = [None]
     return env, pogema
 
 
@@ -78,6 +78,25 @@ def test_throughput_of_a_scripted_episode():
     assert throughput(rollout).item() == pytest.approx(1 / 4)
     # Follower's reward: 0.1 for each of the two steps along the path
     assert rollout["next", "agents", "reward"].sum().item() == pytest.approx(0.2)
+
+
+def test_path_channel_follows_new_goals_without_relooking_every_agent():
+    # Only agents whose goal changed get a new path-table row per step; the observation
+    # must equal one built from scratch (every row looked up), warm cache or not.
+    rng = np.random.default_rng(0)
+    lazy = PogemaLifelongEnv(num_envs=1, num_agents=12, size=8, num_maps=1, episode_length=200, seed=3)
+    warm = PogemaLifelongEnv(num_envs=1, num_agents=12, size=8, num_maps=1, episode_length=200, seed=3)
+    warm.warm_path_cache()
+    lazy_td, warm_td, new_goals = lazy.reset(), warm.reset(), 0
+    for _ in range(150):
+        action = torch.as_tensor(rng.integers(0, 5, (1, 12)))
+        lazy_td["agents", "action"], warm_td["agents", "action"] = action, action.clone()
+        lazy_td, warm_td = lazy.step(lazy_td)["next"], warm.step(warm_td)["next"]
+        new_goals += int(lazy_td["agents", "info", "goal_reached"].sum())
+        scratch = torch.as_tensor(lazy._observe(0))  # all rows looked up again
+        assert torch.equal(lazy_td["agents", "observation"][0], scratch)
+        assert torch.equal(warm_td["agents", "observation"], lazy_td["agents", "observation"])
+    assert new_goals >= 5  # the test saw goals change
 
 
 @pytest.mark.parametrize("model,count", [("layers/pogema_resnet", 121_542), ("mates", 8_931), ("mates_nh", 1_186)])

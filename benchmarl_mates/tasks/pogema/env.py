@@ -69,6 +69,7 @@ class PogemaLifelongEnv(EnvBase):
         self._paths: List[Optional[PathTables]] = [None] * num_maps
         self._envs: List[Optional[PogemaLifeLong]] = [None] * num_envs
         self._rows = [None] * num_envs  # (N,) path-table rows of the agents' goals
+        self._windows = [None] * num_envs  # (obstacles, agents) k x k window views
         self._steps = np.zeros(num_envs, dtype=np.int64)
         self._make_specs()
 
@@ -100,17 +101,39 @@ class PogemaLifelongEnv(EnvBase):
             self._paths[map_index] = PathTables(free)
         return self._paths[map_index]
 
+    def warm_path_cache(self) -> None:
+        """Computes every map's path tables for every goal now (otherwise each goal's table
+        is computed when an agent is first sent there: about 2 ms on a 32 x 32 map)."""
+        for map_index in range(len(self._maps)):
+            self._path_tables(map_index).fill()
+
+    def start(self, i: int, env: PogemaLifeLong) -> None:
+        """Resets ``env`` and makes it instance ``i`` (its map: ``i % num_maps``)."""
+        env.reset()
+        self._envs[i], self._steps[i] = env, 0
+        k = 2 * self.radius + 1  # views of pogema's grids, which it updates in place
+        self._windows[i] = tuple(
+            sliding_window_view(grid, (k, k)) for grid in (env.grid.obstacles, env.grid.positions)
+        )
+
     # -- observations -------------------------------------------------------------
-    def _observe(self, i: int) -> np.ndarray:
+    def _observe(self, i: int, goals_before: Optional[list] = None) -> np.ndarray:
+        """Env ``i``'s observation. ``goals_before``: the goals at the last call; only the
+        agents whose goal changed get their path-table row looked up again (``None``: all,
+        as after a reset)."""
         env, r = self._envs[i], self.radius
         grid = env.grid
         pos = np.asarray(grid.positions_xy)
         tables = self._path_tables(i % len(self._maps))
-        self._rows[i] = np.array([tables.row(goal) for goal in grid.finishes_xy])
-        k = 2 * r + 1
+        if goals_before is None:
+            self._rows[i] = np.array([tables.row(goal) for goal in grid.finishes_xy])
+        else:
+            for agent, (old, new) in enumerate(zip(goals_before, grid.finishes_xy)):
+                if old != new:
+                    self._rows[i][agent] = tables.row(new)
         rows, cols = pos[:, 0] - r, pos[:, 1] - r
-        obstacles = sliding_window_view(grid.obstacles, (k, k))[rows, cols]
-        agents = sliding_window_view(grid.positions, (k, k))[rows, cols]
+        obstacle_windows, agent_windows = self._windows[i]
+        obstacles, agents = obstacle_windows[rows, cols], agent_windows[rows, cols]
         path = tables.path_windows(self._rows[i], pos, r)
         return np.stack([path.astype(np.float32) - obstacles, agents], axis=1)
 
@@ -152,11 +175,9 @@ class PogemaLifelongEnv(EnvBase):
         observations = np.zeros(self._observation_shape, np.float32)
         for i in range(self.num_envs):
             if mask[i] or self._envs[i] is None:
-                env = _PogemaLifeLongNoObservation(
+                self.start(i, _PogemaLifeLongNoObservation(
                     self._grid_config(i % len(self._maps), int(self._rng.integers(2**31)))
-                )
-                env.reset()
-                self._envs[i], self._steps[i] = env, 0
+                ))
             observations[i] = self._observe(i)
         return self._output(observations, np.zeros((self.num_envs, self.num_agents), bool))
 
@@ -168,6 +189,7 @@ class PogemaLifelongEnv(EnvBase):
         for i, env in enumerate(self._envs):
             width = env.grid.obstacles.shape[1]
             before = np.asarray(env.grid.positions_xy) @ (width, 1)
+            goals = list(env.grid.finishes_xy)
             _, goal_rewards, _, _, _ = env.step(actions[i].tolist())
             after = np.asarray(env.grid.positions_xy) @ (width, 1)
             reached[i] = np.asarray(goal_rewards) > 0
@@ -178,7 +200,7 @@ class PogemaLifelongEnv(EnvBase):
                 next_cell = tables.next[self._rows[i], before]
                 rewards[i] = self.path_reward * ((after == next_cell) & (after != before))
             self._steps[i] += 1
-            observations[i] = self._observe(i)
+            observations[i] = self._observe(i, goals_before=goals)
         out = self._output(observations, reached)
         out.set(("agents", "reward"), torch.as_tensor(rewards, device=self.device).unsqueeze(-1))
         return out
