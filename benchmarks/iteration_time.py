@@ -1,89 +1,213 @@
-"""MATES vs Classic MARL: training time per iteration, both measured in this one run.
+"""MATES vs Classic MARL: time per training iteration, both measured in this run, with the
+profile split (forward, backward, optimizer, collection) and the forward-only passes.
 
-    python benchmarks/iteration_time.py [--algorithm ippo] [--agents 8] [--iters 4]
+    python benchmarks/iteration_time.py [--cell all|ippo-navigation|isac-navigation|ippo-pogema]
+        [--repeats 3] [--iters 3] [--threads N]
 
-Navigation with 8 agents and BenchMARL's batch settings (6,000 frames per iteration;
-IPPO 10 minibatch passes, ISAC 200 updates of 128 frames);
-the first iteration of each run is a warm-up and not counted. Prints the ratio
-MATES / Classic for training (BenchMARL's ``timers/training_time`` span: minibatch
-updates) and for whole iterations (collection included).
+Classic MARL is BenchMARL's own network as a user runs it (``model=layers/mlp``; POGEMA
+``model=layers/pogema_resnet``), MATES is ``model=mates``; both get the same experiment
+settings. The cells (BenchMARL's batch settings, fewer updates per batch to keep it short):
+
+- ``ippo-navigation``: VMAS Navigation, 8 agents, 6,000 frames per iteration, 10 passes of
+  400-frame minibatches (BenchMARL: 45 passes).
+- ``isac-navigation``: the same task, 200 updates of 128 frames per iteration (BenchMARL: 1,000).
+- ``ippo-pogema``: POGEMA lifelong, 8 agents on 16 x 16 maps, 600 frames per iteration,
+  2 passes of 200-frame minibatches (a ResNet pass over 6,400 observations takes about 3 s
+  on 2 cores, so BenchMARL's batches would take minutes per iteration).
+
+Each repeat runs Classic then MATES for ``iters + 1`` iterations (the first is a warm-up,
+not counted) through BenchMARL's own loop and prints, per model, BenchMARL's training span
+(``timers/training_time``: value pass, buffer, minibatch updates) and the whole iteration.
+Then, on the built experiment, it times ``--updates`` minibatch updates split into loss
+forward, backward and optimizer (gradient clipping, step, zero_grad, target update), and
+the forward-only passes: the policy at collection size, and IPPO's value pass over the
+collected batch (GAE) or ISAC's loss forward without gradients (its target and next-action
+passes included). Ratios are MATES / Classic in the same repeat; the summary gives
+min / median / max over the repeats. Torch's (and OpenMP's) threads are set to
+``--threads``, by default the cores this process may use.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import tempfile
 import time
+from typing import Callable, Dict, List
 
+import torch
 from benchmarl.experiment import Callback
+from benchmarl.hydra_config import load_experiment_from_hydra
+from tensordict import TensorDictBase
 
 from benchmarl_mates.compose import compose_config
-from benchmarl.hydra_config import load_experiment_from_hydra
+
+CELLS = {
+    "ippo-navigation": dict(
+        classic="layers/mlp",
+        overrides=["algorithm=ippo", "task=vmas/navigation", "task.n_agents=8",
+                   "experiment.on_policy_n_minibatch_iters=10"],
+    ),
+    "isac-navigation": dict(
+        classic="layers/mlp",
+        overrides=["algorithm=isac", "task=vmas/navigation", "task.n_agents=8",
+                   "experiment.off_policy_n_optimizer_steps=200"],
+    ),
+    "ippo-pogema": dict(
+        classic="layers/pogema_resnet",
+        overrides=["algorithm=ippo", "task=pogema/lifelong", "task.num_agents=8", "task.size=16",
+                   "experiment.on_policy_collected_frames_per_batch=600",
+                   "experiment.on_policy_minibatch_size=200",
+                   "experiment.on_policy_n_minibatch_iters=2"],
+    ),
+}
+PARTS = ("training", "iteration", "collection", "forward", "backward", "optimizer",
+         "policy_forward_only", "value_forward_only")
 
 
 class IterationTimer(Callback):
-    """Wall time of each iteration's training span and of each whole iteration."""
+    """Wall time of each iteration's training span and of each whole iteration; keeps the
+    last collected batch."""
 
     def __init__(self):
         super().__init__()
         self.train, self.iteration = [], []
         self._collected = self._iteration_start = None
+        self.batch = None
 
     def on_batch_collected(self, batch):
         now = time.perf_counter()
         if self._iteration_start is not None:
             self.iteration.append(now - self._iteration_start)
         self._iteration_start = self._collected = now
+        self.batch = batch.detach().clone()
 
     def on_train_end(self, training_td, group):
         self.train.append(time.perf_counter() - self._collected)
 
 
-def measure(model: str, args, folder: str) -> IterationTimer:
-    overrides = [
-        f"algorithm={args.algorithm}",
+def median_seconds(fn: Callable[[], None], n: int) -> float:
+    times = []
+    for _ in range(n):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def update_split(experiment, group: str, n: int) -> Dict[str, float]:
+    """Median seconds of one minibatch update's loss forward, backward and optimizer part:
+    the calls of BenchMARL's ``Experiment._optimizer_loop``, timed one by one."""
+    loss, optimizers = experiment.losses[group], experiment.optimizers[group]
+    buffer, updater = experiment.replay_buffers[group], experiment.target_updaters[group]
+    split = {"forward": [], "backward": [], "optimizer": []}
+    for i in range(n + 3):  # 3 warm-up updates
+        batch = buffer.sample().to(experiment.config.train_device)
+        start = time.perf_counter()
+        values = experiment.algorithm.process_loss_vals(group, loss(batch))
+        forward = time.perf_counter() - start
+        backward = optimizer = 0.0
+        for name, value in values.items():
+            if name in optimizers:
+                start = time.perf_counter()
+                value.backward()
+                middle = time.perf_counter()
+                experiment._grad_clip(optimizers[name])
+                optimizers[name].step()
+                optimizers[name].zero_grad()
+                backward, optimizer = backward + middle - start, optimizer + time.perf_counter() - middle
+        if updater is not None:
+            start = time.perf_counter()
+            updater.step()
+            optimizer += time.perf_counter() - start
+        if i >= 3:
+            for part, value in zip(split, (forward, backward, optimizer)):
+                split[part].append(value)
+    return {part: statistics.median(values) for part, values in split.items()}
+
+
+@torch.no_grad()
+def forward_only(experiment, group: str, collected: TensorDictBase, n: int) -> Dict[str, float]:
+    """Median seconds of the policy at collection size (one step of every env) and of the
+    value pass: IPPO's GAE over the collected batch, or ISAC's loss without gradients."""
+    steps = collected.reshape(-1)[: collected.batch_size[0]]
+    policy_in = steps.select(*experiment.policy.in_keys)
+    policy = median_seconds(lambda: experiment.policy(policy_in.clone(False)), 10 * n)
+    if experiment.on_policy:
+        value = median_seconds(lambda: experiment.algorithm.process_batch(group, collected.clone()), max(n // 10, 3))
+    else:
+        loss, buffer = experiment.losses[group], experiment.replay_buffers[group]
+        sample = buffer.sample()
+        value = median_seconds(lambda: loss(sample.clone(False)), n)
+    return {"policy_forward_only": policy, "value_forward_only": value}
+
+
+def measure(cell: str, model: str, args, folder: str) -> Dict[str, float]:
+    overrides = CELLS[cell]["overrides"] + [
         f"model={model}",
-        "task=vmas/navigation",
         "experiment=mates",
-        f"task.n_agents={args.agents}",
         f"experiment.max_n_iters={args.iters + 1}",
         "experiment.max_n_frames=null",
-        f"experiment.on_policy_n_minibatch_iters={args.minibatch_iters}",
-        f"experiment.off_policy_n_optimizer_steps={args.optimizer_steps}",
         "experiment.evaluation=False",
         "experiment.checkpoint_at_end=False",
+        "experiment.loggers=[]",
         f"experiment.save_folder={folder}",
         f"seed={args.seed}",
     ]
     if model.startswith("mates"):  # the solo weights do not matter for timing
         overrides += ["+solo.experiment.max_n_frames=6000", "+solo.experiment.max_n_iters=null"]
-    cfg = compose_config(overrides)
     timer = IterationTimer()
+    cfg = compose_config(overrides)
     experiment = load_experiment_from_hydra(cfg, cfg.hydra.runtime.choices.task, callbacks=[timer])
     experiment.run()
-    return timer
+    group = next(iter(experiment.group_map))
+    train, iteration = statistics.mean(timer.train[1:]), statistics.mean(timer.iteration[1:] or timer.iteration)
+    return {
+        "training": train,
+        "iteration": iteration,
+        "collection": iteration - train,
+        **update_split(experiment, group, args.updates),
+        **forward_only(experiment, group, timer.batch, args.updates),
+    }
+
+
+def report(cell: str, rows: List[Dict[str, Dict[str, float]]], classic: str) -> None:
+    print(f"\n== {cell}: MATES / Classic MARL ({classic}), {len(rows)} repeats ==")
+    print(f"{'part':22s} {'classic (median)':>17s} {'mates (median)':>15s}   ratio min / median / max")
+    for part in PARTS:
+        c = statistics.median(r["classic"][part] for r in rows)
+        m = statistics.median(r["mates"][part] for r in rows)
+        ratios = [r["mates"][part] / r["classic"][part] for r in rows]
+        unit, scale = ("s", 1) if part in ("training", "iteration", "collection") else ("ms", 1000)
+        print(
+            f"{part:22s} {c * scale:15.2f}{unit:>2s} {m * scale:13.2f}{unit:>2s}   "
+            f"{min(ratios):.2f} / {statistics.median(ratios):.2f} / {max(ratios):.2f}"
+        )
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--algorithm", default="ippo")
-    parser.add_argument("--agents", type=int, default=8)
-    parser.add_argument("--iters", type=int, default=4)
-    parser.add_argument("--minibatch-iters", type=int, default=10, help="IPPO passes per batch")
-    parser.add_argument("--optimizer-steps", type=int, default=200, help="ISAC updates per batch")
+    parser.add_argument("--cell", default="all", choices=["all", *CELLS])
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--iters", type=int, default=3, help="timed iterations per run")
+    parser.add_argument("--updates", type=int, default=30, help="minibatch updates in the split")
+    parser.add_argument("--threads", type=int, default=len(os.sched_getaffinity(0)))
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    print(f"torch threads: {torch.get_num_threads()}")
     folder = tempfile.mkdtemp(prefix="mates_timing_")
-    results = {model: measure(model, args, folder) for model in ("layers/mlp", "mates")}
-    rows = {}
-    for model, timer in results.items():
-        rows[model] = (statistics.mean(timer.train[1:]), statistics.mean(timer.iteration[1:] or timer.iteration))
-        print(f"{model:12s} training {rows[model][0]:.3f} s/iter, whole iteration {rows[model][1]:.3f} s/iter")
-    classic, mates = rows["layers/mlp"], rows["mates"]
-    print(
-        f"ratio MATES / Classic MARL ({args.algorithm}, Navigation, {args.agents} agents): "
-        f"training {mates[0] / classic[0]:.2f}, whole iteration {mates[1] / classic[1]:.2f}"
-    )
+    for cell in CELLS if args.cell == "all" else [args.cell]:
+        classic = CELLS[cell]["classic"]
+        rows = []
+        for repeat in range(args.repeats):
+            rows.append({"classic": measure(cell, classic, args, folder), "mates": measure(cell, "mates", args, folder)})
+            print(
+                f"{cell} repeat {repeat}: training ratio "
+                f"{rows[-1]['mates']['training'] / rows[-1]['classic']['training']:.2f}, whole iteration "
+                f"{rows[-1]['mates']['iteration'] / rows[-1]['classic']['iteration']:.2f}"
+            )
+        report(cell, rows, classic)
 
 
 if __name__ == "__main__":

@@ -108,12 +108,16 @@ class Mates(RoleModel, Model):
     def _forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         if self.check_finite:
             self._raise_on_non_finite(tensordict)
-        features = torch.cat([tensordict.get(key) for key in self.in_keys], dim=-1)
-        adapted = self.adapter(features).split(self.feature_sizes, dim=-1)
+        inputs = [tensordict.get(key) for key in self.in_keys]
+        if len(inputs) == 1:  # e.g. an observation alone: no concatenation to undo
+            adapted = [self.adapter(inputs[0])]
+        else:
+            adapted = self.adapter(torch.cat(inputs, dim=-1)).split(self.feature_sizes, dim=-1)
         solo_view = tensordict.select(*self.in_keys)  # new structure, same tensors
         for key, value in zip(self.in_keys, adapted):
             solo_view.set(key, value)
-        solo_view = self.backbone(solo_view)
+        # SoloNetwork._forward directly: this call already went through the module wrappers
+        solo_view = self.backbone._forward(solo_view)
         tensordict.set(self.out_key, solo_view.get(self.out_key))
         return tensordict
 
