@@ -15,24 +15,31 @@ settings. The cells (BenchMARL's batch settings, fewer updates per batch to keep
   2 passes of 200-frame minibatches (a ResNet pass over 6,400 observations takes about 3 s
   on 2 cores, so BenchMARL's batches would take minutes per iteration).
 
-Each repeat runs Classic then MATES for ``iters + 1`` iterations (the first is a warm-up,
-not counted) through BenchMARL's own loop and prints, per model, BenchMARL's training span
-(``timers/training_time``: value pass, buffer, minibatch updates) and the whole iteration.
+Each repeat runs Classic and MATES, each in a fresh process and in turn first (so that
+neither process state nor a drift of machine speed favours one), for ``iters + 1`` iterations (the first is a warm-up, not counted) through
+BenchMARL's own loop and takes, per model, the median of BenchMARL's training span
+(``timers/training_time``: value pass, buffer, minibatch updates) and of whole iterations.
 Then, on the built experiment, it times ``--updates`` minibatch updates split into loss
 forward, backward and optimizer (gradient clipping, step, zero_grad, target update), and
 the forward-only passes: the policy at collection size, and IPPO's value pass over the
 collected batch (GAE) or ISAC's loss forward without gradients (its target and next-action
-passes included). Ratios are MATES / Classic in the same repeat; the summary gives
+passes included). Last, the frozen-backbone floor: Classic's network with every parameter
+frozen and the observation requiring a gradient, so that the backward computes input
+gradients only and nothing is stepped (MATES minus its adapter); the training span it
+implies is Classic's, with each update's time replaced by the floor's. Ratios are
+MATES / Classic in the same repeat; the summary gives
 min / median / max over the repeats. Torch's (and OpenMP's) threads are set to
 ``--threads``, by default the cores this process may use.
 """
 from __future__ import annotations
 
 import argparse
+import multiprocessing
 import os
 import statistics
 import tempfile
 import time
+from concurrent.futures import ProcessPoolExecutor
 from typing import Callable, Dict, List
 
 import torch
@@ -126,6 +133,36 @@ def update_split(experiment, group: str, n: int) -> Dict[str, float]:
     return {part: statistics.median(values) for part, values in split.items()}
 
 
+def frozen_floor(experiment, group: str, n: int) -> Dict[str, float]:
+    """The frozen-backbone floor, on the Classic experiment: every parameter frozen, the
+    observation requiring a gradient, so the backward computes input gradients only (what
+    MATES needs to reach its adapter) and nothing is stepped. Median seconds of the loss
+    forward and of that backward. Leaves the experiment's parameters frozen."""
+    loss, buffer = experiment.losses[group], experiment.replay_buffers[group]
+    for param in loss.parameters():
+        param.requires_grad_(False)
+    split = {"floor_forward": [], "floor_backward": []}
+    for i in range(n + 3):
+        batch = buffer.sample().to(experiment.config.train_device)
+        for key in experiment.policy.in_keys:
+            batch.set(key, batch.get(key).clone().requires_grad_(True))
+        start = time.perf_counter()
+        values = experiment.algorithm.process_loss_vals(group, loss(batch))
+        middle = time.perf_counter()
+        torch.autograd.backward([v for v in values.values() if v.requires_grad])
+        if i >= 3:
+            split["floor_forward"].append(middle - start)
+            split["floor_backward"].append(time.perf_counter() - middle)
+    return {part: statistics.median(values) for part, values in split.items()}
+
+
+def updates_per_iteration(experiment) -> int:
+    """Minibatch updates in one iteration, as BenchMARL's loop counts them."""
+    config, on_policy = experiment.config, experiment.on_policy
+    minibatches = -(-config.train_batch_size(on_policy) // config.train_minibatch_size(on_policy))
+    return config.n_optimizer_steps(on_policy) * minibatches
+
+
 @torch.no_grad()
 def forward_only(experiment, group: str, collected: TensorDictBase, n: int) -> Dict[str, float]:
     """Median seconds of the policy at collection size (one step of every env) and of the
@@ -143,6 +180,7 @@ def forward_only(experiment, group: str, collected: TensorDictBase, n: int) -> D
 
 
 def measure(cell: str, model: str, args, folder: str) -> Dict[str, float]:
+    torch.set_num_threads(args.threads)
     overrides = CELLS[cell]["overrides"] + [
         f"model={model}",
         "experiment=mates",
@@ -161,14 +199,27 @@ def measure(cell: str, model: str, args, folder: str) -> Dict[str, float]:
     experiment = load_experiment_from_hydra(cfg, cfg.hydra.runtime.choices.task, callbacks=[timer])
     experiment.run()
     group = next(iter(experiment.group_map))
-    train, iteration = statistics.mean(timer.train[1:]), statistics.mean(timer.iteration[1:] or timer.iteration)
-    return {
+    train, iteration = statistics.median(timer.train[1:]), statistics.median(timer.iteration[1:] or timer.iteration)
+    row = {
         "training": train,
         "iteration": iteration,
         "collection": iteration - train,
         **update_split(experiment, group, args.updates),
         **forward_only(experiment, group, timer.batch, args.updates),
     }
+    if not model.startswith("mates"):  # last: it freezes the experiment's parameters
+        row.update(frozen_floor(experiment, group, args.updates))
+        update = row["forward"] + row["backward"] + row["optimizer"]
+        floor = row["floor_forward"] + row["floor_backward"]
+        row["floor_training"] = train - updates_per_iteration(experiment) * (update - floor)
+    return row
+
+
+def in_fresh_process(cell: str, model: str, args, folder: str) -> Dict[str, float]:
+    """``measure`` in a new process: in one process, the second experiment's large tensor
+    ops ran about 3x slower than the first's, whichever model came first (allocator state)."""
+    with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool:
+        return pool.submit(measure, cell, model, args, folder).result()
 
 
 def report(cell: str, rows: List[Dict[str, Dict[str, float]]], classic: str) -> None:
@@ -201,13 +252,22 @@ def main():
         classic = CELLS[cell]["classic"]
         rows = []
         for repeat in range(args.repeats):
-            rows.append({"classic": measure(cell, classic, args, folder), "mates": measure(cell, "mates", args, folder)})
+            order = ("classic", "mates") if repeat % 2 == 0 else ("mates", "classic")  # no drift bias
+            rows.append({side: in_fresh_process(cell, classic if side == "classic" else "mates", args, folder) for side in order})
             print(
                 f"{cell} repeat {repeat}: training ratio "
                 f"{rows[-1]['mates']['training'] / rows[-1]['classic']['training']:.2f}, whole iteration "
                 f"{rows[-1]['mates']['iteration'] / rows[-1]['classic']['iteration']:.2f}"
             )
         report(cell, rows, classic)
+        floor = [r["classic"]["floor_training"] / r["classic"]["training"] for r in rows]
+        print(
+            f"frozen-backbone floor of the training span (Classic's network frozen, input "
+            f"gradients only, no optimizer; adapter cost not included) / Classic: "
+            f"{min(floor):.2f} / {statistics.median(floor):.2f} / {max(floor):.2f}; update "
+            f"forward {statistics.median(r['classic']['floor_forward'] for r in rows) * 1000:.2f} ms, "
+            f"backward {statistics.median(r['classic']['floor_backward'] for r in rows) * 1000:.2f} ms"
+        )
 
 
 if __name__ == "__main__":
