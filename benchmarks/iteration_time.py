@@ -87,7 +87,7 @@ class IterationTimer(Callback):
         if self._iteration_start is not None:
             self.iteration.append(now - self._iteration_start)
         self._iteration_start = self._collected = now
-        self.batch = batch.detach().clone()
+        self.batch = batch  # no copy inside the timed span: the loop does not write to it
 
     def on_train_end(self, training_td, group):
         self.train.append(time.perf_counter() - self._collected)
@@ -167,8 +167,7 @@ def updates_per_iteration(experiment) -> int:
 def forward_only(experiment, group: str, collected: TensorDictBase, n: int) -> Dict[str, float]:
     """Median seconds of the policy at collection size (one step of every env) and of the
     value pass: IPPO's GAE over the collected batch, or ISAC's loss without gradients."""
-    steps = collected.reshape(-1)[: collected.batch_size[0]]
-    policy_in = steps.select(*experiment.policy.in_keys)
+    policy_in = collected[:, 0].select(*experiment.policy.in_keys)  # (n_envs, T) -> step 0
     policy = median_seconds(lambda: experiment.policy(policy_in.clone(False)), 10 * n)
     if experiment.on_policy:
         value = median_seconds(lambda: experiment.algorithm.process_batch(group, collected.clone()), max(n // 10, 3))
