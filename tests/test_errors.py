@@ -73,6 +73,7 @@ BAD_OVERRIDES = {
     "no solo frames": (["+solo.experiment.max_n_frames=0"], r"solo run would train on 0 frames.*solo.experiment.max_n_frames"),
     "negative frames": (["experiment.max_n_frames=-5"], r"This run would train on -5 frames: set a positive experiment.max_n_frames"),
     "unknown adapter init": (["model.adapter_init=foo"], r"model.adapter_init must be one of \('plain', 'identity'\), got 'foo'"),
+    "unknown adapter input norm": (["model.adapter_input_norm=batch"], r"model.adapter_input_norm must be one of \('none', 'layer'\), got 'batch'"),
     "unknown solo experiment field": (["+solo.experiment.max_frames=10"], r"solo.experiment has unknown experiment fields \['max_frames'\]"),
     "mappo": (["algorithm=mappo"], r"run under algorithm=ippo or algorithm=isac"),
     "masac": (["algorithm=masac"], r"run under algorithm=ippo or algorithm=isac"),

@@ -107,3 +107,36 @@ def test_the_identity_adapter_trains_its_last_layer_first(build):
     first, last = sorted(n for n in grads if n.endswith("weight"))
     assert grads[last].abs().sum() > 0  # the zeroed layer moves at once
     assert grads[first].abs().sum() == 0  # the first follows once the last is non-zero
+
+
+def test_adapter_input_norm_standardises_what_the_adapter_reads(build):
+    from benchmarl_mates.accounting import experiment_parameter_counts
+
+    plain = build("mates", "vmas/navigation", "model.adapter_init=plain")
+    normed = build("mates", "vmas/navigation", "model.adapter_init=plain", "model.adapter_input_norm=layer")
+    assert experiment_parameter_counts(normed)["agents"] == experiment_parameter_counts(plain)["agents"]
+    (mates,) = [m for m in normed.policy.modules() if isinstance(m, MatesMlp)]
+    observation = _rollout(normed)["agents", "observation"]
+    with torch.no_grad():
+        adapted = mates.adapter(observation)
+        standardised = (observation - observation.mean(-1, keepdim=True)) / torch.sqrt(
+            observation.var(-1, unbiased=False, keepdim=True) + 1e-5
+        )
+        assert torch.allclose(adapted, mates.adapter.mlp(standardised), atol=1e-6)
+        assert not torch.allclose(adapted, mates.adapter.mlp(observation), atol=1e-3)
+        # so a per-sample scaling of the input does not change what C_phi outputs
+        assert torch.allclose(mates.adapter(3 * observation), adapted, atol=1e-4)
+
+
+def test_image_adapter_input_norm_is_per_sample_over_channels_and_cells():
+    from benchmarl_mates.models.adapter import ConvObservationAdapter
+
+    torch.manual_seed(0)
+    normed = ConvObservationAdapter(2, 8, init="plain", device="cpu", input_norm="layer")
+    raw = ConvObservationAdapter(2, 8, init="plain", device="cpu")
+    raw.load_state_dict(normed.state_dict())  # the norm has no parameters: same tensors
+    images = torch.rand(5, 4, 2, 11, 11) * 4  # (batch, agents, C, H, W)
+    scales = torch.rand(5, 4, 1, 1, 1) + 0.5
+    with torch.no_grad():
+        assert torch.allclose(normed(images * scales), normed(images), atol=1e-4)
+        assert not torch.allclose(raw(images * scales), raw(images), atol=1e-2)

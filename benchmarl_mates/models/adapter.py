@@ -15,6 +15,17 @@ from benchmarl_mates.models.solo_network import head_parameter_names
 #: ``plain`` is the paper's adapter; ``identity`` is residual, ``x + MLP(x)``, with the
 #: last layer zeroed so that C_phi is the identity (MATES policy == solo policy) at start.
 ADAPTER_INITS = ("plain", "identity")
+#: ``none``: C_phi reads its input as it is; ``layer``: each sample's input is standardised
+#: over its features first (flat: LayerNorm over d; images: over C, H, W), with no
+#: parameters, so the counts of Table I are unchanged. The residual adds the raw input.
+ADAPTER_INPUT_NORMS = ("none", "layer")
+
+
+def _check_choices(init: str, input_norm: str) -> None:
+    if init not in ADAPTER_INITS:
+        raise ValueError(f"adapter_init must be one of {ADAPTER_INITS}, got '{init}'")
+    if input_norm not in ADAPTER_INPUT_NORMS:
+        raise ValueError(f"adapter_input_norm must be one of {ADAPTER_INPUT_NORMS}, got '{input_norm}'")
 
 
 class ObservationAdapter(nn.Module):
@@ -30,11 +41,16 @@ class ObservationAdapter(nn.Module):
         activation_class: Type[nn.Module],
         init: str,
         device,
+        input_norm: str = "none",
     ):
         super().__init__()
-        if init not in ADAPTER_INITS:
-            raise ValueError(f"adapter_init must be one of {ADAPTER_INITS}, got '{init}'")
+        _check_choices(init, input_norm)
         self.residual = init == "identity"
+        self.input_norm = (
+            nn.LayerNorm(n_features, elementwise_affine=False, device=device)
+            if input_norm == "layer"
+            else nn.Identity()
+        )
         layers = dict(num_cells=list(num_cells), activation_class=activation_class, device=device)
         # One shared MLP is applied to every agent directly (MultiAgentMLP's functional
         # call per forward costs as much as the adapter's arithmetic); per-agent weights
@@ -58,7 +74,7 @@ class ObservationAdapter(nn.Module):
                         param.zero_()
 
     def forward(self, observation: torch.Tensor) -> torch.Tensor:
-        adapted = self.mlp(observation)
+        adapted = self.mlp(self.input_norm(observation))
         return observation + adapted if self.residual else adapted
 
 
@@ -66,11 +82,13 @@ class ConvObservationAdapter(nn.Module):
     """C_phi for image observations: ``Conv2d(c, h, 3, p1) -> ReLU -> Conv2d(h, c, 3, p1)``,
     one set of weights shared by the agents. Shapes: ``(*batch, C, H, W)`` to the same."""
 
-    def __init__(self, n_channels: int, hidden_channels: int, init: str, device):
+    def __init__(self, n_channels: int, hidden_channels: int, init: str, device, input_norm: str = "none"):
         super().__init__()
-        if init not in ADAPTER_INITS:
-            raise ValueError(f"adapter_init must be one of {ADAPTER_INITS}, got '{init}'")
+        _check_choices(init, input_norm)
         self.residual = init == "identity"
+        self.input_norm = (
+            nn.GroupNorm(1, n_channels, affine=False, device=device) if input_norm == "layer" else nn.Identity()
+        )
         self.conv = nn.Sequential(
             nn.Conv2d(n_channels, hidden_channels, 3, padding=1, device=device),
             nn.ReLU(),
@@ -83,5 +101,5 @@ class ConvObservationAdapter(nn.Module):
 
     def forward(self, observation: torch.Tensor) -> torch.Tensor:
         image = observation.flatten(0, -4)
-        adapted = self.conv(image).view(observation.shape)
+        adapted = self.conv(self.input_norm(image)).view(observation.shape)
         return observation + adapted if self.residual else adapted

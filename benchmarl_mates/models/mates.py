@@ -18,7 +18,7 @@ from torch import nn
 
 from benchmarl.models.common import Model
 
-from benchmarl_mates.models.adapter import ADAPTER_INITS
+from benchmarl_mates.models.adapter import ADAPTER_INITS, ADAPTER_INPUT_NORMS
 from benchmarl_mates.models.roles import ADAPTER, RoleModel, SoloBackedConfig
 from benchmarl_mates.models.solo_network import FrozenBackbone, SoloNetwork
 
@@ -32,6 +32,8 @@ class Mates(RoleModel, Model):
         train_head (bool): train the backbone's last layer (MATES critic) or not (MATES-NH).
         adapter_init (str): ``identity`` (residual, zero last layer; the default) or ``plain``
             (the paper's).
+        adapter_input_norm (str): ``none`` (the paper's) or ``layer``: the adapter's input
+            standardised per sample over its features, with no parameters.
         random_backbone (bool): a frozen randomly initialised backbone instead of the solo
             network (ablation).
         check_finite (bool): stop at the first non-finite input, naming its key and agents.
@@ -46,6 +48,7 @@ class Mates(RoleModel, Model):
         checkpoint: Optional[str],
         train_head: bool,
         adapter_init: str,
+        adapter_input_norm: str,
         random_backbone: bool,
         q_slot: Optional[int],
         lr: Optional[float],
@@ -54,6 +57,7 @@ class Mates(RoleModel, Model):
     ):
         super().__init__(**kwargs)
         self.adapter_init = adapter_init
+        self.adapter_input_norm = adapter_input_norm
         self.check_finite = check_finite
         self.feature_sizes = [self.input_spec[key].shape[-1] for key in self.in_keys]
         self.adapter = self.new_adapter()
@@ -128,6 +132,7 @@ class MatesFields(SoloBackedConfig):
 
     train_head: bool = MISSING
     adapter_init: str = MISSING
+    adapter_input_norm: str = MISSING
     check_finite: bool = MISSING
 
     def __post_init__(self):
@@ -135,4 +140,10 @@ class MatesFields(SoloBackedConfig):
             raise ValueError(
                 f"model.adapter_init must be one of {ADAPTER_INITS}, got '{self.adapter_init}' "
                 "(plain: the paper's adapter; identity: starts as the solo policy)."
+            )
+        if self.adapter_input_norm not in ADAPTER_INPUT_NORMS:
+            raise ValueError(
+                f"model.adapter_input_norm must be one of {ADAPTER_INPUT_NORMS}, got "
+                f"'{self.adapter_input_norm}' (none: the paper's adapter input; layer: "
+                "standardised per sample)."
             )

@@ -31,6 +31,7 @@ class MatesCnn(Mates):
             hidden_channels=self.adapter_channels,
             init=self.adapter_init,
             device=self.device,
+            input_norm=self.adapter_input_norm,
         )
 
     def shared_module_names(self) -> List[str]:

@@ -40,6 +40,7 @@ class MatesMlp(Mates):
             activation_class=self.adapter_activation_class,
             init=self.adapter_init,
             device=self.device,
+            input_norm=self.adapter_input_norm,
         )
 
     def _perform_checks(self):

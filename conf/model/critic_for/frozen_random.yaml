@@ -7,5 +7,6 @@ defaults:
 train_head: true
 random_backbone: true
 adapter_init: ${model.adapter_init}
+adapter_input_norm: ${model.adapter_input_norm}
 lr: ${model.lr}
 check_finite: ${model.check_finite}

@@ -6,5 +6,6 @@ defaults:
 
 train_head: true
 adapter_init: ${model.adapter_init}
+adapter_input_norm: ${model.adapter_input_norm}
 lr: ${model.lr}
 check_finite: ${model.check_finite}

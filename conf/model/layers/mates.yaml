@@ -15,6 +15,9 @@ train_head: false
 # (IPPO, 60k frames, seeds 0-2, reproduce/fig3.sh --scale mini) plain completed 0% of the
 # episodes at every team size, identity about 100% (README, "Reproducing the paper").
 adapter_init: identity
+# none: the adapter reads (o_i, N_i) as it is (the paper's); layer: standardised per sample
+# over its features first (no parameters; the residual adds the raw input)
+adapter_input_norm: none
 # Flat observations (MatesMlp): Linear(d, 64) -> Tanh -> Linear(64, d)
 adapter_num_cells: [64]
 adapter_activation_class: torch.nn.Tanh

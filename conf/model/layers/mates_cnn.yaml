@@ -5,6 +5,7 @@ backbone: null
 checkpoint: null
 train_head: false
 adapter_init: identity
+adapter_input_norm: none
 adapter_channels: 32
 random_backbone: false
 q_slot: null

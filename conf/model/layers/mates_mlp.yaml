@@ -5,6 +5,7 @@ backbone: null
 checkpoint: null
 train_head: false
 adapter_init: identity
+adapter_input_norm: none
 adapter_num_cells: [64]
 adapter_activation_class: torch.nn.Tanh
 random_backbone: false
