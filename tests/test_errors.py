@@ -75,6 +75,7 @@ BAD_OVERRIDES = {
     "unknown adapter init": (["model.adapter_init=foo"], r"model.adapter_init must be one of \('plain', 'identity'\), got 'foo'"),
     "unknown adapter input norm": (["model.adapter_input_norm=batch"], r"model.adapter_input_norm must be one of \('none', 'layer'\), got 'batch'"),
     "unknown solo experiment field": (["+solo.experiment.max_frames=10"], r"solo.experiment has unknown experiment fields \['max_frames'\]"),
+    "unknown solo algorithm field": (["+solo.algorithm.entropy=0.1"], r"solo.algorithm has unknown algorithm fields \['entropy'\]: .*\+solo.algorithm.entropy_coef=0.0"),
     "mappo": (["algorithm=mappo"], r"run under algorithm=ippo or algorithm=isac"),
     "masac": (["algorithm=masac"], r"run under algorithm=ippo or algorithm=isac"),
     "observe all goals": (["task.observe_all_goals=true"], r"observe_all_goals=True .* no single-agent counterpart"),

@@ -1,4 +1,5 @@
 """Adapter and frozen backbone: gradients, identity initialisation, shapes."""
+import pytest
 import torch
 
 from benchmarl_mates.models.mates_mlp import MatesMlp
@@ -140,3 +141,14 @@ def test_image_adapter_input_norm_is_per_sample_over_channels_and_cells():
     with torch.no_grad():
         assert torch.allclose(normed(images * scales), normed(images), atol=1e-4)
         assert not torch.allclose(raw(images * scales), raw(images), atol=1e-2)
+
+
+def test_solo_algorithm_overrides_keep_the_solo_policy_of_the_plain_run(build):
+    # an entropy bonus in the multi-agent phase only: the solo phase (and its cache entry)
+    # is the one a run without the bonus uses
+    plain = build()
+    bonus = build("mates", "vmas/navigation", "algorithm.entropy_coef=0.01", "+solo.algorithm.entropy_coef=0.0")
+    both = build("mates", "vmas/navigation", "algorithm.entropy_coef=0.01")
+    assert bonus.algorithm.prerequisites["solo"] == plain.algorithm.prerequisites["solo"]
+    assert both.algorithm.prerequisites["solo"] != plain.algorithm.prerequisites["solo"]
+    assert bonus.losses["agents"].entropy_coeff.item() == pytest.approx(0.01)

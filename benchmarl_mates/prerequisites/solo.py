@@ -29,6 +29,9 @@ class RunSettings:
         checkpoint: a BenchMARL checkpoint of the solo experiment (``None``: train the solo
             phase, or reuse it from the cache).
         experiment: experiment fields that differ for the solo phase (e.g. frames).
+        algorithm: algorithm fields that differ for the solo phase (e.g.
+            ``algorithm.entropy_coef=0.01 +solo.algorithm.entropy_coef=0.0``: an entropy
+            bonus in the multi-agent phase only, on the same solo policy).
         cache_dir: the cache (``None``: ``$BENCHMARL_MATES_CACHE`` or
             ``~/.cache/benchmarl_mates``).
         retrain: train the solo phase again even if it is cached.
@@ -36,6 +39,7 @@ class RunSettings:
 
     checkpoint: Optional[str] = None
     experiment: Dict[str, Any] = field(default_factory=dict)
+    algorithm: Dict[str, Any] = field(default_factory=dict)
     cache_dir: Optional[str] = None
     retrain: bool = False
 
@@ -44,16 +48,22 @@ class RunSettings:
         return default_cache_dir() if self.cache_dir is None else Path(self.cache_dir).expanduser()
 
 
-def with_overrides(experiment_config: ExperimentConfig, overrides: Dict[str, Any], node: str) -> ExperimentConfig:
-    """``experiment_config`` with a prerequisite run's ``<node>.experiment`` overrides."""
-    fields = {f.name for f in dataclasses.fields(experiment_config)}
+#: an example override of each config a prerequisite run may override, for the error
+EXAMPLE_OVERRIDES = {"experiment": "max_n_frames=600000", "algorithm": "entropy_coef=0.0"}
+
+
+def with_overrides(config, overrides: Dict[str, Any], where: str):
+    """``config`` (BenchMARL's experiment or algorithm config) with a prerequisite run's
+    overrides ``where`` (e.g. ``solo.experiment``), refusing unknown fields."""
+    kind = where.rsplit(".", 1)[-1]
+    fields = {f.name for f in dataclasses.fields(config)}
     unknown = sorted(set(overrides) - fields)
     if unknown:
         raise ValueError(
-            f"{node}.experiment has unknown experiment fields {unknown}: use fields of "
-            f"BenchMARL's experiment config (e.g. +{node}.experiment.max_n_frames=600000)."
+            f"{where} has unknown {kind} fields {unknown}: use fields of "
+            f"BenchMARL's {kind} config (e.g. +{where}.{EXAMPLE_OVERRIDES[kind]})."
         )
-    return dataclasses.replace(experiment_config, **overrides)
+    return dataclasses.replace(config, **overrides)
 
 
 def solo_phase(
@@ -72,10 +82,10 @@ def solo_phase(
         kind="solo",
         task_name=task_name,
         task_config=profile_of(task_name).counterpart(dict(task_config)),
-        algorithm_config=algorithm_config,
+        algorithm_config=with_overrides(algorithm_config, settings.algorithm, "solo.algorithm"),
         actor=actor,
         critic=critic,
-        experiment_config=with_overrides(experiment_config, settings.experiment, "solo"),
+        experiment_config=with_overrides(experiment_config, settings.experiment, "solo.experiment"),
         seed=seed,
         cache_dir=settings.cache_path(),
         retrain=settings.retrain,

@@ -4,6 +4,9 @@
 checkpoint: null
 # Overrides of the experiment config for the expert's training only (e.g. frames)
 experiment: {}
+# Overrides of the algorithm config for the expert's training only (e.g. +expert.algorithm.entropy_coef=0.0
+# with algorithm.entropy_coef=0.01: an entropy bonus in the multi-agent run only)
+algorithm: {}
 # Where expert runs are cached; null: $BENCHMARL_MATES_CACHE, else ~/.cache/benchmarl_mates
 cache_dir: null
 # Train the expert again even if it is cached

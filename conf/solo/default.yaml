@@ -5,6 +5,9 @@
 checkpoint: null
 # Overrides of the experiment config for the solo phase only (e.g. +solo.experiment.max_n_frames=600000)
 experiment: {}
+# Overrides of the algorithm config for the solo phase only (e.g. +solo.algorithm.entropy_coef=0.0
+# with algorithm.entropy_coef=0.01: an entropy bonus in the multi-agent run only)
+algorithm: {}
 # Where solo runs are cached (key: task, algorithm, models, seed, training settings);
 # null: $BENCHMARL_MATES_CACHE, else ~/.cache/benchmarl_mates
 cache_dir: null
