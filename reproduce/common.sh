@@ -56,7 +56,6 @@ if [[ "$SCALE" == ci ]]; then POGEMA_SIZE=(task.num_agents=4 task.size=12 task.e
 VMAS_TASKS=$(tr ',' '\n' <<< "$TASKS" | grep '^vmas/' | paste -sd, - || true)
 POGEMA=$(tr ',' '\n' <<< "$TASKS" | grep -c '^pogema/' || true)
 IPPO=$(tr ',' '\n' <<< "$ALGORITHMS" | grep -c '^ippo$' || true)
-SWEEP_NUMBER=0
 
 # sweep FIGURE CLASSIC_OF_VMAS CLASSIC_OF_POGEMA MODEL_OVERRIDES...: one multirun per task
 # family (methods x seeds x cells; POGEMA's Classic network differs), each job as
@@ -83,8 +82,10 @@ run_sweep() {
   python -m benchmarl_mates.reproduce.job -m "${LAUNCH[@]}" "scale=$SCALE" "reproduce.figure=$figure" \
     "reproduce.out=$OUT" "reproduce.threads=$THREADS" "$@" "${EXTRA[@]}" "seed=$SEEDS"
   kill "$watcher" 2>/dev/null || true
-  SWEEP_NUMBER=$(( SWEEP_NUMBER + 1 ))
-  cp "$RUNS/multirun.yaml" "$OUT/$figure/sweeps/$SWEEP_NUMBER.yaml"
+  # numbered after the figure's sweeps so far (tries.sh adds to Fig. 3's)
+  local number
+  number=$(( $(find "$OUT/$figure/sweeps" -name '*.yaml' | wc -l) + 1 ))
+  cp "$RUNS/multirun.yaml" "$OUT/$figure/sweeps/$number.yaml"
 }
 
 # finish FIGURE: the progress of all its sweeps (exit 1 if a run failed), then its table and PNG

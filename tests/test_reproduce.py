@@ -61,3 +61,10 @@ def test_the_submitit_launcher_runs_a_sweep_locally(tmp_path):
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     assert list((tmp_path / "out" / "runs" / "ci" / ".submitit").iterdir())
     assert "| IPPO vmas/navigation | Random policy | steps_to_complete | 4 |" in (tmp_path / "out" / "fig4" / "ci" / "table.md").read_text()
+
+
+def test_the_tries_script_refuses_a_scale_whose_budget_it_does_not_change(tmp_path):
+    result = _script(tmp_path, "tries.sh", timeout=60)
+    assert result.returncode == 2
+    assert "use --scale mini" in result.stderr
+    assert not (tmp_path / "out").exists()  # nothing ran

@@ -56,3 +56,23 @@ def test_aggregate_pools_seeds_into_the_table_and_figure(tmp_path):
     assert (tmp_path / "fig4" / "fig4.png").stat().st_size > 0
     curves = aggregate("fig2", runs, tmp_path / "fig2").read_text()
     assert "| IPPO vmas/navigation | Classic MARL | steps_to_complete | 1,200 |" in curves  # the last evaluation
+
+
+def test_a_run_with_overrides_beyond_its_place_is_labelled_as_a_variant(tmp_path):
+    from benchmarl_mates.reproduce.aggregate import Run
+
+    def run(*overrides):
+        folder = tmp_path / str(len(list(tmp_path.iterdir())))
+        (folder / ".hydra").mkdir(parents=True)
+        (folder / ".hydra" / "overrides.yaml").write_text(
+            "".join(f"- {o}\n" for o in ["scale=mini", "reproduce.figure=fig3", "reproduce.threads=1",
+                                          "algorithm=ippo", "task=vmas/navigation", "task.n_agents=8", *overrides]))
+        (folder / "status.json").write_text(json.dumps({"experiment": str(folder)}))
+        return Run(folder)
+
+    assert run("model=mates", "model.adapter_init=identity", "seed=2").method == "MATES (identity)"
+    tried = run("model=mates", "model.adapter_init=identity", "algorithm.entropy_coef=0.01",
+                "+solo.algorithm.entropy_coef=0.0", "seed=0")
+    assert tried.method == "MATES (identity, algorithm.entropy_coef=0.01, solo.algorithm.entropy_coef=0.0)"
+    assert tried.base_method == "MATES" and tried.seed == 0
+    assert run("model=solo", "seed=0").method == "Solo"

@@ -43,6 +43,11 @@ FIGURE_METHODS = {
 }
 
 
+#: overrides that place a run in its figure (its cell, method and seed); any other one,
+#: e.g. a try of reproduce/tries.sh, names a variant of the method
+PLACING = ("scale", "algorithm", "task", "model", "model.adapter_init", "seed")
+
+
 class Run:
     """A finished run folder: its cell, method label, seed and where its results are."""
 
@@ -53,8 +58,10 @@ class Run:
         self.algorithm, self.task = overrides["algorithm"], overrides["task"]
         self.seed = int(overrides.get("seed", 0))
         name = METHOD_NAMES.get(overrides["model"], overrides["model"])
-        init = overrides.get("model.adapter_init")
-        self.method = f"{name} ({init})" if init else name
+        variant = [overrides["model.adapter_init"]] if "model.adapter_init" in overrides else []
+        variant += [f"{k}={v}" for k, v in overrides.items()
+                    if k not in PLACING and not k.startswith(("reproduce.", "task."))]
+        self.method = f"{name} ({', '.join(variant)})" if variant else name
         self.base_method = name
         self.experiment = Path(self.status["experiment"])
 
