@@ -6,6 +6,8 @@ defaults:
   - _self_  # first: the methods' typed run schema refuses keys merged after it
   - config
   - scale: ci
+  # what a scale sets for one algorithm only (scale_for/<scale>/<algorithm>.yaml, if any)
+  - optional scale_for: ${scale}/${algorithm}
   # the sweeps vary the algorithm (Hydra composes a sweep once without its swept values,
   # and the method hooks need one); IPPO, the paper's main algorithm, when none is given
   - override algorithm: ippo

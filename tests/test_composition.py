@@ -74,3 +74,18 @@ def test_non_mates_runs_compose_as_benchmarl_alone(overrides, benchmarl_alone):
     assert OmegaConf.get_type(ours.algorithm) is OmegaConf.get_type(
         benchmarl_alone(overrides).algorithm
     )
+
+
+@pytest.mark.parametrize("model", ["mates", "layers/mlp"])
+def test_the_mini_scale_of_an_isac_cell_is_its_own(model):
+    def config(algorithm):
+        return compose_config(["scale=mini", f"algorithm={algorithm}", "task=vmas/navigation", f"model={model}"],
+                              config_name="reproduce")
+
+    isac, ippo = config("isac"), config("ippo")
+    assert isac.algorithm.alpha_init == 0.01 and isac.experiment.off_policy_n_optimizer_steps == 200
+    assert "alpha_init" not in ippo.algorithm
+    # the rest of the mini scale is shared
+    assert isac.experiment.lr == ippo.experiment.lr == 5e-4
+    assert isac.solo.experiment.max_n_frames == ippo.solo.experiment.max_n_frames == 240_000
+    assert isac.experiment.max_n_frames == 60_000
