@@ -30,6 +30,8 @@ BUDGETS = {
     "alpha0.1": (200, 5e-4, 0.1),
     "alpha0.01": (200, 5e-4, 0.01),
     "updates1000_alpha0.1": (1000, 5e-4, 0.1),
+    "alpha0.01_lr1e-4": (200, 1e-4, 0.01),
+    "alpha0.01_updates400": (400, 5e-4, 0.01),
 }
 METRICS = ("completion", "steps_to_complete", "return")
 

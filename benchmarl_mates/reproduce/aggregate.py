@@ -113,16 +113,19 @@ def _plot(out: Path, title: str, panels: Dict[Tuple[str, str], Dict[str, List[Tu
     metrics = sorted({m for m, _ in panels} | {m for m, _ in flat}, key=lambda m: (m not in headlines, m))
     cells = sorted({c for _, c in panels} | {c for _, c in flat})
     figure, axes = plt.subplots(len(metrics), len(cells), figsize=(5 * len(cells), 3.4 * len(metrics)), squeeze=False)
+    # one colour per method in every panel (tab20: the default cycle repeats after 10)
+    methods = sorted({m for group in (*panels.values(), *flat.values()) for m in group})
+    colour = {method: plt.get_cmap("tab20")(i % 20) for i, method in enumerate(methods)}
     for row, metric in enumerate(metrics):
         for column, cell in enumerate(cells):
             axis = axes[row][column]
             for method, points in sorted(panels.get((metric, cell), {}).items()):
                 xs, means, cis = zip(*points)
-                line, = axis.plot(xs, means, marker="o", markersize=3, label=method)
+                axis.plot(xs, means, marker="o", markersize=3, label=method, color=colour[method])
                 axis.fill_between(xs, [m - c for m, c in zip(means, cis)], [m + c for m, c in zip(means, cis)],
-                                  color=line.get_color(), alpha=0.2)
+                                  color=colour[method], alpha=0.2)
             for method, value in sorted(flat.get((metric, cell), {}).items()):
-                axis.axhline(value, linestyle=":", label=method, color=f"C{len(axis.lines) % 10}")
+                axis.axhline(value, linestyle=":", label=method, color=colour[method])
             if vlines.get(cell):
                 axis.axvline(vlines[cell], linestyle="--", color="grey", label="solo -> multi-agent")
             axis.set_title(cell)
