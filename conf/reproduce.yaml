@@ -8,9 +8,11 @@ defaults:
   - scale: ci
   # what a scale sets for one algorithm only (scale_for/<scale>/<algorithm>.yaml, if any)
   - optional scale_for: ${scale}/${algorithm}
-  # the sweeps vary the algorithm (Hydra composes a sweep once without its swept values,
-  # and the method hooks need one); IPPO, the paper's main algorithm, when none is given
+  # the sweeps vary the algorithm and the task (Hydra composes a sweep once without its
+  # swept values, and the method hooks need an algorithm, task.n_agents=8 a task): IPPO,
+  # the paper's main algorithm, and Navigation when none is given
   - override algorithm: ippo
+  - override task: vmas/navigation
 
 reproduce:
   # fig2: train, logging the task metric at every evaluation; fig3, fig4: also evaluate
