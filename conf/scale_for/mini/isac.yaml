@@ -4,7 +4,8 @@
 # the Q-targets, and alpha, learned at lr 5e-4 over 200 updates per batch, falls too slowly
 # to matter within 240k frames. Measured (python benchmarks/isac_budget.py, solo ISAC, one
 # agent, 240k frames, seed 0): alpha_init 1.0 -> 0% of episodes completed at the end,
-# 0.1 -> 3%, 0.01 -> 100% in 37 steps. 200 updates of 128 frames per 6,000-frame batch
+# 0.1 -> 3%, 0.01 -> 100% in 37 steps; Classic ISAC with 8 agents at 0.01 reached 57% at
+# 480k frames, unsteadily (README, "ISAC at mini scale"). 200 updates of 128 frames per 6,000-frame batch
 # (BenchMARL: 1,000) keep an ISAC run near the IPPO runs' wall time here.
 experiment:
   off_policy_n_optimizer_steps: 200
