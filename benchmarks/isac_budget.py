@@ -49,12 +49,10 @@ def overrides(budget: str, args, folder: str) -> List[str]:
 
 
 def evaluations(folder: Path) -> List[Dict[str, float]]:
-    """``[{frames, completion, steps_to_complete, return}]`` from the run's marl-eval json."""
-    (log,) = folder.glob("*.json")
-    data = json.loads(log.read_text())
-    (seed_data,) = [s for env in data.values() for task in env.values() for algo in task.values() for s in algo.values()]
-    steps = sorted((v for k, v in seed_data.items() if k.startswith("step_")), key=lambda v: v["step_count"])
-    return [{"frames": s["step_count"], **{m: sum(s[m]) / len(s[m]) for m in METRICS}} for s in steps]
+    """``[{frames, completion, steps_to_complete, return}]``: the means of each evaluation."""
+    from benchmarl_mates.reproduce.aggregate import evaluation_steps
+
+    return [{"frames": s["step_count"], **{m: sum(s[m]) / len(s[m]) for m in METRICS}} for s in evaluation_steps(folder)]
 
 
 def run_budget(budget: str, args) -> Dict:

@@ -20,7 +20,7 @@ import csv
 import json
 from collections import defaultdict
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from omegaconf import OmegaConf
 
@@ -80,11 +80,16 @@ class Run:
 
     def evaluations(self, metric: str) -> List[Tuple[int, List[float]]]:
         """``[(frames of the multi-agent phase, per-episode values)]`` from the marl-eval json."""
-        (log,) = [p for p in self.experiment.glob("*.json") if p.name != "prerequisites.json"]
-        data = json.loads(log.read_text())
-        (seed_data,) = [s for env in data.values() for task in env.values() for algo in task.values() for s in algo.values()]
-        steps = sorted((v for k, v in seed_data.items() if k.startswith("step_")), key=lambda v: v["step_count"])
-        return [(step["step_count"], step[metric]) for step in steps if metric in step]
+        return [(step["step_count"], step[metric]) for step in evaluation_steps(self.experiment) if metric in step]
+
+
+def evaluation_steps(experiment: Path) -> List[Dict[str, Any]]:
+    """The evaluations in the marl-eval json of a BenchMARL experiment folder
+    (``experiment.create_json``), in frame order: ``{step_count, return, <metric>: [...]}``."""
+    (log,) = [p for p in experiment.glob("*.json") if p.name != "prerequisites.json"]
+    data = json.loads(log.read_text())
+    (seed_data,) = [s for env in data.values() for task in env.values() for algo in task.values() for s in algo.values()]
+    return sorted((v for k, v in seed_data.items() if k.startswith("step_")), key=lambda v: v["step_count"])
 
 
 def finished_runs(runs: Path, figure: str) -> List[Run]:
