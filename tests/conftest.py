@@ -59,9 +59,10 @@ def roles(loss):
     return loss_parameter_roles(loss)
 
 
-def solo_run(tmp_path, task="vmas/navigation", algorithm="ippo", cache=None, **task_changes):
-    """The solo phase of ``algorithm=<algorithm> model=mates task=<task> experiment=ci``,
-    with ``task_changes`` made to the multi-agent task first (e.g. another lidar)."""
+def solo_run(tmp_path, task="vmas/navigation", algorithm="ippo", cache=None, select="last", **task_changes):
+    """The solo phase of ``algorithm=<algorithm> model=mates task=<task> experiment=ci``
+    keeping its ``select`` checkpoint, with ``task_changes`` made to the multi-agent task
+    first (e.g. another lidar)."""
     import dataclasses
 
     from benchmarl.hydra_config import (
@@ -85,5 +86,5 @@ def solo_run(tmp_path, task="vmas/navigation", algorithm="ippo", cache=None, **t
         critic=network,
         experiment_config=load_experiment_config_from_hydra(cfg.experiment),
         seed=0,
-        settings=RunSettings(cache_dir=None if cache is None else str(cache)),
+        settings=RunSettings(cache_dir=None if cache is None else str(cache), select=select),
     )

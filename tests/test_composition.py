@@ -85,6 +85,7 @@ def test_the_mini_scale_of_an_isac_cell_is_its_own(model):
     isac, ippo = config("isac"), config("ippo")
     assert isac.algorithm.alpha_init == 0.01 and isac.experiment.off_policy_n_optimizer_steps == 200
     assert "alpha_init" not in ippo.algorithm
+    assert isac.solo.select == "best" and ippo.solo.get("select", "last") == "last"
     # the rest of the mini scale is shared
     assert isac.experiment.lr == ippo.experiment.lr == 5e-4
     assert isac.solo.experiment.max_n_frames == ippo.solo.experiment.max_n_frames == 240_000

@@ -125,6 +125,7 @@ class R2bc:
             seed=self.experiment.seed,
             cache_dir=settings.cache_path(),
             retrain=settings.retrain,
+            select=settings.select,
         )
 
     def _expert_checkpoint(self) -> str:

@@ -30,6 +30,7 @@ from benchmarl.experiment import Experiment, ExperimentConfig
 
 from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
 from benchmarl_mates.models.solo_network import model_config_from_dict
+from benchmarl_mates.prerequisites.selection import BestEvaluationCheckpoint, check_selection
 
 #: Experiment fields that change where and how a run is logged, not its weights.
 _NOT_IN_KEY = {
@@ -142,6 +143,8 @@ class PrerequisiteRun:
         seed: the seed.
         cache_dir: where runs are kept.
         retrain: train again even if the cache holds the run.
+        select: which checkpoint the run keeps, ``last`` or ``best`` (of its evaluations;
+            ``prerequisites/selection.py``).
     """
 
     kind: str
@@ -154,8 +157,16 @@ class PrerequisiteRun:
     seed: int
     cache_dir: Path = dataclasses.field(default_factory=default_cache_dir)
     retrain: bool = False
+    select: str = "last"
 
     def __post_init__(self):
+        check_selection(self.select, self.kind)
+        if self.select == "best" and not self.experiment_config.evaluation:
+            raise ValueError(
+                f"{self.kind}.select=best picks the checkpoint of the {self.kind} run's best "
+                "evaluation, but experiment.evaluation is off: set experiment.evaluation=true "
+                f"(or +{self.kind}.experiment.evaluation=true), or {self.kind}.select=last."
+            )
         frames = self.experiment_config.get_max_n_frames(self.algorithm_config.on_policy())
         if frames <= 0:
             raise ValueError(
@@ -170,19 +181,25 @@ class PrerequisiteRun:
             for k, v in dataclasses.asdict(self.experiment_config).items()
             if k not in _NOT_IN_KEY
         }
-        return _plain(
-            {
-                "kind": self.kind,
-                "task": self.task_name,
-                "task_config": self.task_config,
-                "algorithm": algorithm_name(self.algorithm_config),
-                "algorithm_config": algorithm_fields(self.algorithm_config),
-                "actor": self.actor,
-                "critic": self.critic,
-                "experiment": experiment,
-                "seed": self.seed,
+        fields = {
+            "kind": self.kind,
+            "task": self.task_name,
+            "task_config": self.task_config,
+            "algorithm": algorithm_name(self.algorithm_config),
+            "algorithm_config": algorithm_fields(self.algorithm_config),
+            "actor": self.actor,
+            "critic": self.critic,
+            "experiment": experiment,
+            "seed": self.seed,
+        }
+        if self.select != "last":  # absent for last: the keys of runs cached before select existed
+            config = self.experiment_config
+            fields["select"] = {
+                "select": self.select,
+                **{k: getattr(config, k) for k in ("evaluation_interval", "evaluation_episodes",
+                                                    "evaluation_deterministic_actions")},
             }
-        )
+        return _plain(fields)
 
     def key(self) -> str:
         fields = self.key_fields()
@@ -278,6 +295,7 @@ class PrerequisiteRun:
             f"{self.task_name} -> {self.folder}",
             flush=True,
         )
+        selection = BestEvaluationCheckpoint() if self.select == "best" else None
         try:
             experiment = Experiment(
                 task=task_config_registry[self.task_name].get_task(self.task_config),
@@ -288,14 +306,21 @@ class PrerequisiteRun:
                 config=dataclasses.replace(
                     self.experiment_config,
                     save_folder=str(scratch),
-                    checkpoint_at_end=True,
+                    checkpoint_at_end=selection is None,
                     checkpoint_interval=0,
                     keep_checkpoints_num=1,
                     restore_file=None,
                 ),
+                callbacks=[selection] if selection is not None else None,
             )
             experiment.run()
             checkpoints = sorted(scratch.glob("*/checkpoints/checkpoint_*.pt"))
+            if selection is not None and selection.selected is None:
+                raise RuntimeError(
+                    f"{self.kind}.select=best kept no checkpoint: the {self.kind} run in "
+                    f"{scratch} made no evaluation; set experiment.evaluation_interval to at "
+                    f"most its frames, or {self.kind}.select=last."
+                )
             if len(checkpoints) != 1:
                 raise RuntimeError(
                     f"the {self.kind} phase left {len(checkpoints)} checkpoints in {scratch}"
@@ -306,6 +331,7 @@ class PrerequisiteRun:
                 "observation": spec_shapes(experiment.observation_spec),
                 "action": spec_shapes(experiment.action_spec),
                 "frames": experiment.total_frames,
+                **({"selected": selection.selected} if selection is not None else {}),
                 "package_version": version("benchmarl-mates"),
             }
             (scratch / MANIFEST).write_text(json.dumps(manifest, indent=1))
@@ -315,5 +341,11 @@ class PrerequisiteRun:
         shutil.rmtree(self.folder, ignore_errors=True)
         scratch.rename(self.folder)
         checkpoint = self.folder / manifest["checkpoint"]
-        print(f"[benchmarl-mates] {self.kind} checkpoint: {checkpoint}", flush=True)
+        chosen = manifest.get("selected")
+        print(
+            f"[benchmarl-mates] {self.kind} checkpoint: {checkpoint}"
+            + (f" (best evaluation: return {chosen['evaluation_return']:.3f} at {chosen['frames']} "
+               f"of {manifest['frames']} frames)" if chosen else ""),
+            flush=True,
+        )
         return checkpoint

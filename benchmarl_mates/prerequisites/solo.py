@@ -35,6 +35,8 @@ class RunSettings:
         cache_dir: the cache (``None``: ``$BENCHMARL_MATES_CACHE`` or
             ``~/.cache/benchmarl_mates``).
         retrain: train the solo phase again even if it is cached.
+        select: which checkpoint the run keeps: ``last`` (BenchMARL's checkpoint at end) or
+            ``best`` (of its evaluations, by mean return; ``prerequisites/selection.py``).
     """
 
     checkpoint: Optional[str] = None
@@ -42,6 +44,7 @@ class RunSettings:
     algorithm: Dict[str, Any] = field(default_factory=dict)
     cache_dir: Optional[str] = None
     retrain: bool = False
+    select: str = "last"
 
     def cache_path(self) -> Path:
         """``cache_dir``, or the default cache (``$BENCHMARL_MATES_CACHE``)."""
@@ -89,6 +92,7 @@ def solo_phase(
         seed=seed,
         cache_dir=settings.cache_path(),
         retrain=settings.retrain,
+        select=settings.select,
     )
 
 

@@ -11,3 +11,6 @@ algorithm: {}
 cache_dir: null
 # Train the expert again even if it is cached
 retrain: false
+# Which checkpoint the expert keeps: last (BenchMARL's checkpoint at end) or best (the one of
+# its best evaluation, by mean episode return; for runs that learn and then lose it)
+select: last

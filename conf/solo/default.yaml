@@ -13,3 +13,6 @@ algorithm: {}
 cache_dir: null
 # Train the solo phase again even if the cache holds it
 retrain: false
+# Which checkpoint the solo phase keeps: last (BenchMARL's checkpoint at end) or best (the one of
+# its best evaluation, by mean episode return; for runs that learn and then lose it)
+select: last

@@ -7,6 +7,12 @@
 # 0.1 -> 3%, 0.01 -> 100% in 37 steps; Classic ISAC with 8 agents at 0.01 reached 57% at
 # 480k frames, unsteadily (README, "ISAC at mini scale"). 200 updates of 128 frames per 6,000-frame batch
 # (BenchMARL: 1,000) keep an ISAC run near the IPPO runs' wall time here.
+# The solo phase keeps the checkpoint of its best evaluation (by mean return on the
+# one-agent task), not its last: at this budget solo ISAC learns and then loses it (seed 0:
+# 97-100% completed from 84k to 216k frames, 30% at its last evaluation, 240k; seed 1:
+# 100% at the end; fixed alpha 0.01 also dipped to 77%; README, "ISAC at mini scale").
+solo:
+  select: best
 experiment:
   off_policy_n_optimizer_steps: 200
 algorithm:
