@@ -23,7 +23,9 @@ Then, on the built experiment, it times ``--updates`` minibatch updates split in
 forward, backward and optimizer (gradient clipping, step, zero_grad, target update), and
 the forward-only passes: the policy at collection size, and IPPO's value pass over the
 collected batch (GAE) or ISAC's loss forward without gradients (its target and next-action
-passes included). Last, the frozen-backbone floor: Classic's network with every parameter
+passes included); for MATES also the time spent inside its adapters during those passes
+(forward hooks, in separate calls), so that what the passes cost beyond the adapter's own
+arithmetic, ``(MATES - adapter) / Classic``, is printed too. Last, the frozen-backbone floor: Classic's network with every parameter
 frozen and the observation requiring a gradient, so that the backward computes input
 gradients only and nothing is stepped (MATES minus its adapter); the training span it
 implies is Classic's, with each update's time replaced by the floor's. Ratios are
@@ -48,6 +50,7 @@ from benchmarl.hydra_config import load_experiment_from_hydra
 from tensordict import TensorDictBase
 
 from benchmarl_mates.compose import compose_config
+from benchmarl_mates.models.adapter import ConvObservationAdapter, ObservationAdapter
 
 CELLS = {
     "ippo-navigation": dict(
@@ -163,19 +166,63 @@ def updates_per_iteration(experiment) -> int:
     return config.n_optimizer_steps(on_policy) * minibatches
 
 
+def adapter_seconds(modules: List[torch.nn.Module], fn: Callable[[], None], n: int) -> float:
+    """Median seconds per call of ``fn`` spent inside the MATES adapters of ``modules`` (0
+    when they have none), timed by forward hooks around each adapter call."""
+    found = {id(m): m for module in modules for m in module.modules()
+             if isinstance(m, (ObservationAdapter, ConvObservationAdapter))}
+    adapters = list(found.values())
+    if not adapters:
+        return 0.0
+    spent, started = [0.0], {}
+
+    def before(adapter, args):
+        started[id(adapter)] = time.perf_counter()
+
+    def after(adapter, args, output):
+        spent[0] += time.perf_counter() - started[id(adapter)]
+
+    hooks = [h for a in adapters for h in (a.register_forward_pre_hook(before), a.register_forward_hook(after))]
+    per_call = []
+    try:
+        for _ in range(n):
+            spent[0] = 0.0
+            fn()
+            per_call.append(spent[0])
+    finally:
+        for hook in hooks:
+            hook.remove()
+    return statistics.median(per_call)
+
+
 @torch.no_grad()
 def forward_only(experiment, group: str, collected: TensorDictBase, n: int) -> Dict[str, float]:
     """Median seconds of the policy at collection size (one step of every env) and of the
-    value pass: IPPO's GAE over the collected batch, or ISAC's loss without gradients."""
+    value pass: IPPO's GAE over the collected batch, or ISAC's loss without gradients; and
+    of the adapters' share of each (:func:`adapter_seconds`)."""
     policy_in = collected[:, 0].select(*experiment.policy.in_keys)  # (n_envs, T) -> step 0
-    policy = median_seconds(lambda: experiment.policy(policy_in.clone(False)), 10 * n)
-    if experiment.on_policy:
-        value = median_seconds(lambda: experiment.algorithm.process_batch(group, collected.clone()), max(n // 10, 3))
-    else:
-        loss, buffer = experiment.losses[group], experiment.replay_buffers[group]
-        sample = buffer.sample()
-        value = median_seconds(lambda: loss(sample.clone(False)), n)
-    return {"policy_forward_only": policy, "value_forward_only": value}
+    loss = experiment.losses[group]
+    sample = None if experiment.on_policy else experiment.replay_buffers[group].sample()
+    value_n = max(n // 10, 3) if experiment.on_policy else n
+
+    def policy_pass():
+        experiment.policy(policy_in.clone(False))
+
+    def value_pass():
+        if experiment.on_policy:
+            experiment.algorithm.process_batch(group, collected.clone())
+        else:
+            loss(sample.clone(False))
+
+    return {
+        "policy_forward_only": median_seconds(policy_pass, 10 * n),
+        "value_forward_only": median_seconds(value_pass, value_n),
+        "policy_adapter": adapter_seconds([experiment.policy], policy_pass, 10 * n),
+        # a TorchRL loss keeps its networks outside its registered submodules
+        "value_adapter": adapter_seconds(
+            [getattr(loss, name) for name in ("actor_network", "critic_network", "qvalue_network") if hasattr(loss, name)],
+            value_pass, value_n),
+    }
 
 
 def measure(cell: str, model: str, args, folder: str) -> Dict[str, float]:
@@ -259,6 +306,14 @@ def main():
                 f"{rows[-1]['mates']['iteration'] / rows[-1]['classic']['iteration']:.2f}"
             )
         report(cell, rows, classic)
+        for name in ("policy", "value"):
+            beyond = [(r["mates"][f"{name}_forward_only"] - r["mates"][f"{name}_adapter"])
+                      / r["classic"][f"{name}_forward_only"] for r in rows]
+            print(
+                f"{name} pass, no grad: MATES' adapters took "
+                f"{statistics.median(r['mates'][f'{name}_adapter'] for r in rows) * 1000:.2f} ms of it; "
+                f"(MATES - adapter) / Classic {min(beyond):.2f} / {statistics.median(beyond):.2f} / {max(beyond):.2f}"
+            )
         floor = [r["classic"]["floor_training"] / r["classic"]["training"] for r in rows]
         print(
             f"frozen-backbone floor of the training span (Classic's network frozen, input "
