@@ -2,7 +2,7 @@
 profile split (forward, backward, optimizer, collection) and the forward-only passes.
 
     python benchmarks/iteration_time.py [--cell all|ippo-navigation|isac-navigation|ippo-pogema]
-        [--repeats 3] [--iters 3] [--threads N]
+        [--repeats 3] [--iters 3] [--threads N] [--paired]
 
 Classic MARL is BenchMARL's own network as a user runs it (``model=layers/mlp``; POGEMA
 ``model=layers/pogema_resnet``), MATES is ``model=mates``; both get the same experiment
@@ -31,7 +31,10 @@ gradients only and nothing is stepped (MATES minus its adapter); the training sp
 implies is Classic's, with each update's time replaced by the floor's. Ratios are
 MATES / Classic in the same repeat; the summary gives
 min / median / max over the repeats. Torch's (and OpenMP's) threads are set to
-``--threads``, by default the cores this process may use.
+``--threads``, by default the cores this process may use. ``--paired`` runs the two
+processes of a repeat at the same time instead, each with half the cores: a drift of the
+machine's speed (measured here: one side's collection, the same work on both, ranged
+0.71-1.26 of the other's between repeats) then slows both sides alike.
 """
 from __future__ import annotations
 
@@ -261,6 +264,13 @@ def measure(cell: str, model: str, args, folder: str) -> Dict[str, float]:
     return row
 
 
+def side_by_side(cell: str, models: Dict[str, str], args, folder: str) -> Dict[str, Dict[str, float]]:
+    """``measure`` of each ``{side: model}`` in its own new process, all at once."""
+    with ProcessPoolExecutor(max_workers=len(models), mp_context=multiprocessing.get_context("spawn")) as pool:
+        futures = {side: pool.submit(measure, cell, model, args, folder) for side, model in models.items()}
+        return {side: future.result() for side, future in futures.items()}
+
+
 def in_fresh_process(cell: str, model: str, args, folder: str) -> Dict[str, float]:
     """``measure`` in a new process: in one process, the second experiment's large tensor
     ops ran about 3x slower than the first's, whichever model came first (allocator state)."""
@@ -288,9 +298,13 @@ def main():
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--iters", type=int, default=3, help="timed iterations per run")
     parser.add_argument("--updates", type=int, default=30, help="minibatch updates in the split")
-    parser.add_argument("--threads", type=int, default=len(os.sched_getaffinity(0)))
+    parser.add_argument("--threads", type=int, default=None,
+                        help="per measurement; default: the cores this process may use (--paired: half)")
+    parser.add_argument("--paired", action="store_true", help="run Classic and MATES of a repeat at the same time")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
+    cores = len(os.sched_getaffinity(0))
+    args.threads = args.threads or (max(1, cores // 2) if args.paired else cores)
     torch.set_num_threads(args.threads)
     print(f"torch threads: {torch.get_num_threads()}")
     folder = tempfile.mkdtemp(prefix="mates_timing_")
@@ -298,8 +312,12 @@ def main():
         classic = CELLS[cell]["classic"]
         rows = []
         for repeat in range(args.repeats):
-            order = ("classic", "mates") if repeat % 2 == 0 else ("mates", "classic")  # no drift bias
-            rows.append({side: in_fresh_process(cell, classic if side == "classic" else "mates", args, folder) for side in order})
+            if args.paired:
+                rows.append(side_by_side(cell, {"classic": classic, "mates": "mates"}, args, folder))
+            else:
+                order = ("classic", "mates") if repeat % 2 == 0 else ("mates", "classic")  # no drift bias
+                rows.append({side: in_fresh_process(cell, classic if side == "classic" else "mates", args, folder)
+                             for side in order})
             print(
                 f"{cell} repeat {repeat}: training ratio "
                 f"{rows[-1]['mates']['training'] / rows[-1]['classic']['training']:.2f}, whole iteration "
