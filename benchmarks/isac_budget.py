@@ -34,7 +34,6 @@ BUDGETS = {
     "alpha0.01_lr1e-4": (200, 1e-4, 0.01, False),
     "alpha0.01_updates400": (400, 5e-4, 0.01, False),
     "alpha0.01_fixed": (200, 5e-4, 0.01, True),
-    "alpha0.001_fixed": (200, 5e-4, 0.001, True),
 }
 SETTINGS = ("updates", "lr", "alpha_init", "fixed_alpha")
 METRICS = ("completion", "steps_to_complete", "return")
