@@ -56,7 +56,7 @@ class BestEvaluationCheckpoint(Callback):
 
     def __init__(self):
         super().__init__()
-        self.best = -math.inf
+        #: the kept checkpoint's path (``None``: none yet)
         self.path: Optional[Path] = None
         #: ``{"frames", "evaluation_return"}`` of the kept checkpoint (``None``: none yet)
         self.selected: Optional[Dict[str, float]] = None
@@ -66,7 +66,8 @@ class BestEvaluationCheckpoint(Callback):
             return
         experiment = self.experiment
         score = evaluation_return(rollouts, list(experiment.group_map))
-        if not score > self.best:
+        best = -math.inf if self.selected is None else self.selected["evaluation_return"]
+        if not score > best:  # also refuses a nan return
             return
         folder = Path(experiment.folder_name) / "checkpoints"
         folder.mkdir(parents=True, exist_ok=True)
@@ -76,5 +77,5 @@ class BestEvaluationCheckpoint(Callback):
         scratch.replace(path)
         if self.path is not None and self.path != path:
             self.path.unlink(missing_ok=True)
-        self.best, self.path = score, path
+        self.path = path
         self.selected = {"frames": experiment.total_frames, "evaluation_return": score}
