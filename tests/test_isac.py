@@ -5,6 +5,7 @@ import torch
 
 from benchmarl_mates.accounting import count_parameters, experiment_parameter_counts
 from benchmarl_mates.compose import experiment_from_overrides
+from benchmarl_mates.models.mates import Mates
 from conftest import ci_overrides, solo_tensors
 
 
@@ -55,6 +56,40 @@ def test_frozen_actor_is_the_solo_actor(trained):
         for name, param in backbone.items():
             (value,) = [v for k, v in solo.items() if k.endswith(name.split("backbone.model.", 1)[1])]
             assert not param.requires_grad and torch.equal(param, value), name
+
+
+def _mates_paths(network, batch, adapter_tensors):
+    """``network``'s output and its gradients w.r.t. ``adapter_tensors``, by each of Mates'
+    two paths."""
+    (mates,) = [m for m in network.modules() if isinstance(m, Mates)]
+    assert mates.flat_backbone  # BenchMARL's Mlp solo network
+    results = []
+    try:
+        for flat in (True, False):
+            mates.flat_backbone = flat
+            out = network(batch.clone(False)).get(mates.out_key)
+            results.append((out, torch.autograd.grad(out.square().sum(), adapter_tensors)))
+    finally:
+        mates.flat_backbone = True
+    return results
+
+
+def test_the_adapted_concatenation_goes_straight_into_the_mlp_backbone(trained):
+    """The shortcut past the split and the backbone's own concatenation computes what the
+    general path does, values and gradients, for the actor and a joint (o, a) Q-network."""
+    _, experiment, _ = trained
+    loss = experiment.losses["agents"]
+    batch = experiment.replay_buffers["agents"].sample()
+    slot = loss.qvalue_network_params[0]  # Q-network 0's tensors, as SACLoss holds them
+    adapter = [t for k, t in slot.flatten_keys(".").items() if ".adapter." in f".{k}"]
+    with slot.to_module(loss.qvalue_network):
+        q = _mates_paths(loss.qvalue_network, batch, adapter)
+    (policy,) = [m for m in experiment.policy.modules() if isinstance(m, Mates)]
+    actor = _mates_paths(experiment.policy, batch, list(policy.adapter.parameters()))
+    for (flat, flat_grads), (general, general_grads) in (q, actor):
+        assert len(flat_grads) == 4 and all(g.abs().sum() > 0 for g in flat_grads)
+        assert torch.equal(flat, general)
+        assert all(torch.equal(a, b) for a, b in zip(flat_grads, general_grads))
 
 
 def test_the_two_q_adapters_differ(trained):

@@ -7,6 +7,7 @@ from torchrl.envs.utils import check_env_specs
 
 from benchmarl_mates.accounting import experiment_parameter_counts
 from benchmarl_mates.compose import experiment_from_overrides
+from benchmarl_mates.models.mates_cnn import MatesCnn
 from benchmarl_mates.tasks.pogema.env import PogemaLifelongEnv, _PogemaLifeLongNoObservation
 from benchmarl_mates.tasks.pogema.task import throughput
 from conftest import solo_tensors
@@ -104,6 +105,18 @@ def test_parameter_counts(build, model, count):
     experiment = build(model, "pogema/lifelong", *SMALL)
     assert experiment_parameter_counts(experiment)["agents"].trainable == count
     assert list(experiment.optimizers["agents"]) == ["loss_objective"]  # one optimizer, summed loss
+
+
+def test_identity_adapter_starts_as_the_solo_policy_through_the_general_path(build):
+    """MatesCnn's backbone is no BenchMARL Mlp: the adapted image goes back into the batch
+    (split, tensordict) and the solo ResNet reads it there."""
+    experiment = build("mates", "pogema/lifelong", *SMALL)
+    batch = experiment.test_env.rollout(3, experiment.policy)
+    for network in (experiment.losses["agents"].actor_network, experiment.losses["agents"].critic_network):
+        (mates,) = [m for m in network.modules() if isinstance(m, MatesCnn)]
+        assert not mates.flat_backbone
+        with torch.no_grad():
+            assert torch.equal(mates(batch.clone())[mates.out_key], mates.backbone(batch.clone())[mates.out_key])
 
 
 @pytest.fixture(scope="module")

@@ -3,8 +3,10 @@
 The model's inputs (each ``(*batch, n_agents, *f_k)``; e.g. the observation, or the
 observation and the action of a Q-network) are concatenated on the last dim, mapped by
 the trainable adapter ``C_phi`` (built by the subclass) to the same shape, split back
-into the same keys and fed to the :class:`FrozenBackbone` (the solo network). The
-caller's tensordict keeps the raw observation; only the output key is written to it.
+into the same keys and fed to the :class:`FrozenBackbone` (the solo network); a BenchMARL
+``Mlp`` solo network, which would concatenate them again, gets the adapted concatenation
+directly (``flat_backbone``; the same values and gradients). The caller's tensordict
+keeps the raw observation; only the output key is written to it.
 Trainable: ``adapter.*`` and, with ``train_head``, the backbone's last layer.
 """
 from __future__ import annotations
@@ -17,6 +19,7 @@ from tensordict import TensorDictBase
 from torch import nn
 
 from benchmarl.models.common import Model
+from benchmarl.models.mlp import Mlp
 
 from benchmarl_mates.models.adapter import ADAPTER_INITS, ADAPTER_INPUT_NORMS
 from benchmarl_mates.models.roles import ADAPTER, RoleModel, SoloBackedConfig
@@ -70,6 +73,17 @@ class Mates(RoleModel, Model):
             lr=lr,
             **kwargs,
         )
+        solo = self.backbone.model
+        # BenchMARL's Mlp concatenates these same keys, in this order, before its MLP: the
+        # adapted concatenation goes straight in, with no split, second concatenation or
+        # tensordict round trip (ops that cost about what the adapter's arithmetic does on
+        # ISAC's vmapped Q-networks)
+        self.flat_backbone = (
+            type(solo) is Mlp
+            and solo.num_feature_dims == 1
+            and solo.output_has_agent_dim
+            and list(solo.in_keys) == list(self.in_keys)
+        )
 
     def new_adapter(self) -> nn.Module:
         """A freshly initialised C_phi, mapping the concatenated inputs to their own shape."""
@@ -113,6 +127,10 @@ class Mates(RoleModel, Model):
         if self.check_finite:
             self._raise_on_non_finite(tensordict)
         inputs = [tensordict.get(key) for key in self.in_keys]
+        if self.flat_backbone:
+            joined = inputs[0] if len(inputs) == 1 else torch.cat(inputs, dim=-1)
+            tensordict.set(self.out_key, self.backbone.model.mlp(self.adapter(joined)))
+            return tensordict
         if len(inputs) == 1:  # e.g. an observation alone: no concatenation to undo
             adapted = [self.adapter(inputs[0])]
         else:
