@@ -136,7 +136,10 @@ def update_split(experiment, group: str, n: int) -> Dict[str, float]:
         if i >= 3:
             for part, value in zip(split, (forward, backward, optimizer)):
                 split[part].append(value)
-    return {part: statistics.median(values) for part, values in split.items()}
+    row = {part: statistics.median(values) for part, values in split.items()}
+    row["forward_adapter"] = adapter_seconds(
+        loss_networks(loss), lambda: loss(buffer.sample().to(experiment.config.train_device)), n)
+    return row
 
 
 def frozen_floor(experiment, group: str, n: int) -> Dict[str, float]:
@@ -198,6 +201,11 @@ def adapter_seconds(modules: List[torch.nn.Module], fn: Callable[[], None], n: i
     return statistics.median(per_call)
 
 
+def loss_networks(loss) -> List[torch.nn.Module]:
+    """The networks a TorchRL loss runs (it keeps them outside its registered submodules)."""
+    return [getattr(loss, name) for name in ("actor_network", "critic_network", "qvalue_network") if hasattr(loss, name)]
+
+
 @torch.no_grad()
 def forward_only(experiment, group: str, collected: TensorDictBase, n: int) -> Dict[str, float]:
     """Median seconds of the policy at collection size (one step of every env) and of the
@@ -221,10 +229,7 @@ def forward_only(experiment, group: str, collected: TensorDictBase, n: int) -> D
         "policy_forward_only": median_seconds(policy_pass, 10 * n),
         "value_forward_only": median_seconds(value_pass, value_n),
         "policy_adapter": adapter_seconds([experiment.policy], policy_pass, 10 * n),
-        # a TorchRL loss keeps its networks outside its registered submodules
-        "value_adapter": adapter_seconds(
-            [getattr(loss, name) for name in ("actor_network", "critic_network", "qvalue_network") if hasattr(loss, name)],
-            value_pass, value_n),
+        "value_adapter": adapter_seconds(loss_networks(loss), value_pass, value_n),
     }
 
 
@@ -261,6 +266,7 @@ def measure(cell: str, model: str, args, folder: str) -> Dict[str, float]:
         update = row["forward"] + row["backward"] + row["optimizer"]
         floor = row["floor_forward"] + row["floor_backward"]
         row["floor_training"] = train - updates_per_iteration(experiment) * (update - floor)
+    row["updates"] = updates_per_iteration(experiment)
     return row
 
 
@@ -340,6 +346,30 @@ def main():
             f"forward {statistics.median(r['classic']['floor_forward'] for r in rows) * 1000:.2f} ms, "
             f"backward {statistics.median(r['classic']['floor_backward'] for r in rows) * 1000:.2f} ms"
         )
+        gap_to_floor(rows)
+
+
+def gap_to_floor(rows: List[Dict[str, Dict[str, float]]]) -> None:
+    """What MATES' training span costs beyond the floor, in units of Classic's span, split
+    into the updates' forward (and the adapters' share of it), backward and optimizer, and
+    the rest of the span (the value pass, the buffer)."""
+    def share(row, seconds):  # per-update seconds -> fraction of Classic's training span
+        return row["classic"]["updates"] * seconds / row["classic"]["training"]
+
+    parts = {
+        "training span": [(r["mates"]["training"] - r["classic"]["floor_training"]) / r["classic"]["training"] for r in rows],
+        "update forward": [share(r, r["mates"]["forward"] - r["classic"]["floor_forward"]) for r in rows],
+        "of which adapters": [share(r, r["mates"]["forward_adapter"]) for r in rows],
+        "update backward": [share(r, r["mates"]["backward"] - r["classic"]["floor_backward"]) for r in rows],
+        "optimizer": [share(r, r["mates"]["optimizer"]) for r in rows],
+    }
+    parts["rest (value pass...)"] = [  # what the updates do not explain
+        span - forward - backward - optimizer for span, forward, backward, optimizer in zip(
+            parts["training span"], parts["update forward"], parts["update backward"], parts["optimizer"])
+    ]
+    print("gap of MATES to the floor, as a share of Classic's training span (min / median / max):")
+    for part, values in parts.items():
+        print(f"  {part:20s} {min(values):+.3f} / {statistics.median(values):+.3f} / {max(values):+.3f}")
 
 
 if __name__ == "__main__":
