@@ -136,9 +136,9 @@ def main():
 
 
 def write(results: List[Dict], args, stem: Path) -> None:
-    scratch = stem.with_suffix(".json.tmp")
-    scratch.write_text(json.dumps({"args": vars(args), "results": results}, indent=1))
-    scratch.replace(stem.with_suffix(".json"))
+    from benchmarl_mates.atomic_write import write_text_atomically
+
+    write_text_atomically(stem.with_suffix(".json"), json.dumps({"args": vars(args), "results": results}, indent=1))
     plot(results, stem.with_suffix(".png"), f"Classic ISAC, Navigation, {args.team} agent(s)")
 
 

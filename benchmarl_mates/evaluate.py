@@ -33,6 +33,7 @@ from tqdm import tqdm
 from benchmarl.experiment import Experiment
 
 from benchmarl_mates.algorithms.common import PREREQUISITES_FILE
+from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
 from benchmarl_mates.compose import experiment_from_overrides
 from benchmarl_mates.metrics import held_out_metrics
@@ -150,7 +151,7 @@ def write_results(results: Dict[str, object], out: Path, title: str) -> None:
     import matplotlib.pyplot as plt
 
     out.mkdir(parents=True, exist_ok=True)
-    (out / "team_sizes.json").write_text(json.dumps(results, indent=1))
+    write_text_atomically(out / "team_sizes.json", json.dumps(results, indent=1))
     metrics = results["metrics"]
     with open(out / "team_sizes.csv", "w", newline="") as f:
         writer = csv.writer(f)

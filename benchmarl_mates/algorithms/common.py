@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
 import random
 from contextlib import contextmanager
 from pathlib import Path
@@ -26,6 +25,7 @@ import numpy as np
 import torch
 
 from benchmarl_mates.accounting import report_parameters
+from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.models.roles import SoloBackedConfig
 from benchmarl_mates.prerequisites.run import spec_shapes
 from benchmarl_mates.prerequisites.solo import check_solo_checkpoint, solo_phase, RunSettings
@@ -124,9 +124,7 @@ class MatesAlgorithm:
         (atomically): what ``benchmarl_mates.evaluate`` passes back as ``<kind>.checkpoint``."""
         self.prerequisites[kind] = str(Path(checkpoint).expanduser().resolve())
         path = Path(self.experiment.folder_name) / PREREQUISITES_FILE
-        scratch = path.with_suffix(f".tmp{os.getpid()}")
-        scratch.write_text(json.dumps(self.prerequisites, indent=1))
-        scratch.replace(path)
+        write_text_atomically(path, json.dumps(self.prerequisites, indent=1))
 
     def solo_checkpoint(self, task: str, narrower_observation: bool = False) -> str:
         """``solo.checkpoint`` if given, else the solo phase's (trained now or reused),

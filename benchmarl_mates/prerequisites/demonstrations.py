@@ -12,7 +12,6 @@ import dataclasses
 import hashlib
 import json
 import math
-import os
 import tempfile
 from pathlib import Path
 from typing import Any, Dict
@@ -24,6 +23,7 @@ from benchmarl.algorithms.common import AlgorithmConfig
 from benchmarl.environments import task_config_registry
 from benchmarl.experiment import Experiment, ExperimentConfig
 
+from benchmarl_mates.atomic_write import save_atomically
 from benchmarl_mates.models.solo_network import FrozenBackboneConfig
 
 KEYS = ("observation", "action", "next_observation")
@@ -85,9 +85,7 @@ class Demonstrations:
                 print(f"[benchmarl-mates] unreadable demonstrations {path} ({error}): rolling out again")
         data = self._roll_out()
         path.parent.mkdir(parents=True, exist_ok=True)
-        scratch = path.with_name(f"{path.name}.tmp{os.getpid()}")
-        torch.save(data, scratch)
-        os.replace(scratch, path)
+        save_atomically(data, path)
         print(f"[benchmarl-mates] demonstrations: {self.transitions} transitions -> {path}", flush=True)
         return data
 

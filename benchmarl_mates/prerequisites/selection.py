@@ -18,6 +18,7 @@ from tensordict import TensorDictBase
 
 from benchmarl.experiment.callback import Callback
 
+from benchmarl_mates.atomic_write import save_atomically
 from benchmarl_mates.tasks.metrics import first_episode
 
 CHECKPOINT_SELECTIONS = ("last", "best")
@@ -72,9 +73,7 @@ class BestEvaluationCheckpoint(Callback):
         folder = Path(experiment.folder_name) / "checkpoints"
         folder.mkdir(parents=True, exist_ok=True)
         path = folder / f"checkpoint_{experiment.total_frames}.pt"
-        scratch = path.with_suffix(".pt.tmp")
-        torch.save(experiment.state_dict(), scratch)
-        scratch.replace(path)
+        save_atomically(experiment.state_dict(), path)
         if self.path is not None and self.path != path:
             self.path.unlink(missing_ok=True)
         self.path = path

@@ -31,6 +31,7 @@ from omegaconf import DictConfig
 
 from benchmarl.hydra_config import load_experiment_from_hydra
 
+from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.evaluate import evaluate_team_sizes, latest_checkpoint, run_overrides, write_results
 from benchmarl_mates.tasks.registry import profile_of
 
@@ -49,9 +50,7 @@ def read_status(folder: Path) -> Dict[str, Any]:
 def write_status(folder: Path, **changes: Any) -> Dict[str, Any]:
     """Merges ``changes`` into ``status.json``, atomically."""
     status = {**read_status(folder), **changes, "host": socket.gethostname(), "pid": os.getpid()}
-    scratch = folder / f"{STATUS_FILE}.tmp{os.getpid()}"
-    scratch.write_text(json.dumps(status, indent=1))
-    scratch.replace(folder / STATUS_FILE)
+    write_text_atomically(folder / STATUS_FILE, json.dumps(status, indent=1))
     return status
 
 
