@@ -28,7 +28,9 @@ passes included); for MATES also the time spent inside its adapters during those
 arithmetic, ``(MATES - adapter) / Classic``, is printed too. Last, the frozen-backbone floor: Classic's network with every parameter
 frozen and the observation requiring a gradient, so that the backward computes input
 gradients only and nothing is stepped (MATES minus its adapter); the training span it
-implies is Classic's, with each update's time replaced by the floor's. Ratios are
+implies is Classic's, with each update's time replaced by the floor's, and MATES' gap to
+it is split into the updates' forward (the adapters' share timed by hooks), backward and
+optimizer, and the rest of the span. Ratios are
 MATES / Classic in the same repeat; the summary gives
 min / median / max over the repeats. Torch's (and OpenMP's) threads are set to
 ``--threads``, by default the cores this process may use. ``--paired`` runs the two
