@@ -2,6 +2,7 @@
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 import torch
@@ -21,6 +22,18 @@ def _benchmarl(tmp_path, *args):
     )
     assert result.returncode == 0, result.stderr[-3000:]
     return result
+
+
+def test_the_readme_command_composes_from_the_repository_root():
+    """README's set-up runs ``benchmarl.run`` where it ran ``pip install .``: there the
+    source tree comes first on ``sys.path`` and must find its configs as the wheel does."""
+    result = subprocess.run(
+        [sys.executable, "-m", "benchmarl.run", "algorithm=ippo", "model=mates", "task=vmas/navigation",
+         "experiment=ci", "--cfg", "job"],
+        cwd=Path(__file__).resolve().parents[1], capture_output=True, text=True, timeout=600,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "train_head: true" in result.stdout  # MATES' critic, from this package's configs
 
 
 def test_benchmarl_run_mates_ci(tmp_path):
