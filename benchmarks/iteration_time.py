@@ -263,12 +263,12 @@ def measure(cell: str, model: str, args, folder: str) -> Dict[str, float]:
         **update_split(experiment, group, args.updates),
         **forward_only(experiment, group, timer.batch, args.updates),
     }
+    row["updates"] = updates_per_iteration(experiment)
     if not model.startswith("mates"):  # last: it freezes the experiment's parameters
         row.update(frozen_floor(experiment, group, args.updates))
         update = row["forward"] + row["backward"] + row["optimizer"]
         floor = row["floor_forward"] + row["floor_backward"]
-        row["floor_training"] = train - updates_per_iteration(experiment) * (update - floor)
-    row["updates"] = updates_per_iteration(experiment)
+        row["floor_training"] = train - row["updates"] * (update - floor)
     return row
 
 
@@ -282,8 +282,7 @@ def side_by_side(cell: str, models: Dict[str, str], args, folder: str) -> Dict[s
 def in_fresh_process(cell: str, model: str, args, folder: str) -> Dict[str, float]:
     """``measure`` in a new process: in one process, the second experiment's large tensor
     ops ran about 3x slower than the first's, whichever model came first (allocator state)."""
-    with ProcessPoolExecutor(max_workers=1, mp_context=multiprocessing.get_context("spawn")) as pool:
-        return pool.submit(measure, cell, model, args, folder).result()
+    return side_by_side(cell, {model: model}, args, folder)[model]
 
 
 def report(cell: str, rows: List[Dict[str, Dict[str, float]]], classic: str) -> None:

@@ -11,10 +11,10 @@ from benchmarl_mates.models.solo_network import last_layer_names
 from conftest import solo_tensors
 
 
-def _benchmarl(tmp_path, *args):
+def _benchmarl(tmp_path, *args, cwd=None):
     result = subprocess.run(
         [sys.executable, "-m", *args],
-        cwd=tmp_path,  # not the repository: the installed package must be found
+        cwd=cwd or tmp_path,  # by default not the repository: the installed package must be found
         env={**os.environ, "BENCHMARL_MATES_CACHE": str(tmp_path / "cache")},
         capture_output=True,
         text=True,
@@ -24,15 +24,13 @@ def _benchmarl(tmp_path, *args):
     return result
 
 
-def test_the_readme_command_composes_from_the_repository_root():
+def test_the_readme_command_composes_from_the_repository_root(tmp_path):
     """README's set-up runs ``benchmarl.run`` where it ran ``pip install .``: there the
     source tree comes first on ``sys.path`` and must find its configs as the wheel does."""
-    result = subprocess.run(
-        [sys.executable, "-m", "benchmarl.run", "algorithm=ippo", "model=mates", "task=vmas/navigation",
-         "experiment=ci", "--cfg", "job"],
-        cwd=Path(__file__).resolve().parents[1], capture_output=True, text=True, timeout=600,
+    result = _benchmarl(
+        tmp_path, "benchmarl.run", "algorithm=ippo", "model=mates", "task=vmas/navigation", "experiment=ci",
+        "--cfg", "job", cwd=Path(__file__).resolve().parents[1],
     )
-    assert result.returncode == 0, result.stderr[-3000:]
     assert "train_head: true" in result.stdout  # MATES' critic, from this package's configs
 
 

@@ -127,16 +127,14 @@ class Mates(RoleModel, Model):
         if self.check_finite:
             self._raise_on_non_finite(tensordict)
         inputs = [tensordict.get(key) for key in self.in_keys]
+        # e.g. an observation alone: no concatenation to make or undo
+        adapted = self.adapter(inputs[0] if len(inputs) == 1 else torch.cat(inputs, dim=-1))
         if self.flat_backbone:
-            joined = inputs[0] if len(inputs) == 1 else torch.cat(inputs, dim=-1)
-            tensordict.set(self.out_key, self.backbone.model.mlp(self.adapter(joined)))
+            tensordict.set(self.out_key, self.backbone.model.mlp(adapted))
             return tensordict
-        if len(inputs) == 1:  # e.g. an observation alone: no concatenation to undo
-            adapted = [self.adapter(inputs[0])]
-        else:
-            adapted = self.adapter(torch.cat(inputs, dim=-1)).split(self.feature_sizes, dim=-1)
+        pieces = adapted.split(self.feature_sizes, dim=-1) if len(inputs) > 1 else [adapted]
         solo_view = tensordict.select(*self.in_keys)  # new structure, same tensors
-        for key, value in zip(self.in_keys, adapted):
+        for key, value in zip(self.in_keys, pieces):
             solo_view.set(key, value)
         # SoloNetwork._forward directly: this call already went through the module wrappers
         solo_view = self.backbone._forward(solo_view)
