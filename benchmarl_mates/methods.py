@@ -50,6 +50,7 @@ METHODS: Dict[str, Method] = {
     "mates": Method("critic_for/mates"),
     "mates_nh": Method("critic_for/mates_nh"),
     "solo": Method("critic_for/solo"),
+    "solo_visible": Method("critic_for/solo_visible"),
     "finetune": Method("critic_for/finetune"),
     "random": Method("critic_for/random"),
     "adapter_only": Method("critic_for/adapter_only"),

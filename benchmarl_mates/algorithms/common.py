@@ -14,7 +14,6 @@ algorithms hand over only those with ``requires_grad``, at the model config's ``
 """
 from __future__ import annotations
 
-import dataclasses
 import json
 import random
 from contextlib import contextmanager
@@ -27,10 +26,11 @@ import torch
 from benchmarl_mates.accounting import report_parameters
 from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.models.roles import SoloBackedConfig
-from benchmarl_mates.prerequisites.run import spec_shapes
+from benchmarl_mates.prerequisites.run import algorithm_fields, spec_shapes
 from benchmarl_mates.prerequisites.solo import check_solo_checkpoint, solo_phase, RunSettings
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import PROFILES, profile_of
+from benchmarl_mates.tasks.solo_view import read_solo_view
 
 
 #: in each experiment folder: the prerequisite checkpoints (solo, expert) the run used
@@ -111,6 +111,11 @@ class MatesAlgorithm:
         for config in backed:
             if config.backbone is None:
                 config.backbone = profile_of(task).solo_network()
+        viewing = [c for c in backed if c.needs_solo_view() and c.solo_view is None]
+        if viewing:
+            view = self.solo_view(task)
+            for config in viewing:
+                config.solo_view = view
         loading = [c for c in backed if c.needs_solo_checkpoint() and c.checkpoint is None]
         if loading:
             narrower = all(c.widens_solo_inputs() for c in loading)
@@ -118,6 +123,16 @@ class MatesAlgorithm:
             for config in loading:
                 config.checkpoint = checkpoint
             self.record_prerequisite("solo", checkpoint)
+
+    def solo_view(self, task: str) -> Dict:
+        """Where N_i is in the observation and what the task's single-agent counterpart
+        shows there (``tasks/solo_view.py``), read once from the counterpart."""
+        (group,) = self.group_map
+        key = "observation"
+        shape = self.observation_spec[group, key].shape[1:]
+        with preserved_random_state():
+            view = read_solo_view(self.experiment.task, group, key, shape, self.experiment.continuous_actions)
+        return {"key": key, **view}
 
     def record_prerequisite(self, kind: str, checkpoint: str) -> None:
         """Writes ``{kind: checkpoint}`` (all so far) to ``<experiment folder>/prerequisites.json``
@@ -169,11 +184,10 @@ class MatesAlgorithm:
         )
 
     def plain_algorithm_config(self):
-        """This algorithm's config as its MATES base class (``config_class``) with nothing
-        of its own to prepare: what the prerequisite runs train with."""
-        config = self.experiment.algorithm_config
-        fields = {f.name for f in dataclasses.fields(self.config_class)} - {"solo"}
-        return self.config_class(**{name: getattr(config, name) for name in fields}, solo={})
+        """This algorithm's config as its MATES base class (``config_class``) with BenchMARL's
+        fields of the run and the MATES-only ones at their defaults (e.g. no critic
+        warm-up): what the prerequisite runs train with."""
+        return self.config_class(**algorithm_fields(self.experiment.algorithm_config), solo={})
 
     def _attach_callbacks(self, callbacks) -> None:
         present = {type(c) for c in self.experiment.callbacks}

@@ -18,6 +18,11 @@ there after the loss is built, for every model that declares a solo network
 
 Only trainable tensors reach the optimizers. SAC's entropy temperature trains in every
 variant, except where the actor has nothing to train (Solo, random policy).
+
+``algorithm.critic_warmup_frames=N`` (default 0): the batches collected in the first N
+multi-agent frames train the Q side only (Q adapters and heads); the actor and SAC's
+temperature are held, their losses dropped before BenchMARL's optimizer loop, so the
+actor does not climb Q-networks that have not yet seen multi-agent transitions.
 """
 from __future__ import annotations
 
@@ -25,6 +30,7 @@ from dataclasses import dataclass, field
 from typing import Any, Dict, Tuple, Type
 
 import torch
+from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule
 from torchrl.objectives import LossModule
 
@@ -46,8 +52,9 @@ class MatesIsac(MatesAlgorithm, Isac):
     def config_class(self):
         return MatesIsacConfig
 
-    def __init__(self, **kwargs):
+    def __init__(self, critic_warmup_frames: int, **kwargs):
         super().__init__(**kwargs)
+        self.critic_warmup_frames = critic_warmup_frames
         critic = self.critic_model_config
         if isinstance(critic, SoloBackedConfig) and critic.q_slot is None:
             critic.q_slot = 0  # the module is built from solo Q-network 0; every slot is filled
@@ -62,6 +69,12 @@ class MatesIsac(MatesAlgorithm, Isac):
         # Q-networks with nothing to train keep target == online: no target updater
         trains_q = any(p.requires_grad for p in loss.qvalue_network_params.values(True, True))
         return loss, use_target and trains_q
+
+    def process_loss_vals(self, group: str, loss_vals: TensorDictBase) -> TensorDictBase:
+        loss_vals = super().process_loss_vals(group, loss_vals)
+        if self.experiment.total_frames <= self.critic_warmup_frames:
+            return loss_vals.exclude(self.actor_loss, "loss_alpha")
+        return loss_vals
 
     @torch.no_grad()
     def _fill_q_slots(self, group: str, loss: LossModule) -> None:
@@ -102,7 +115,11 @@ class MatesIsac(MatesAlgorithm, Isac):
 
 @dataclass
 class MatesIsacConfig(IsacConfig):
-    """ISAC's config and the ``solo`` settings; selects :class:`MatesIsac`."""
+    """ISAC's config, ``critic_warmup_frames`` and the ``solo`` settings; selects
+    :class:`MatesIsac`."""
+
+    #: multi-agent frames whose batches train the Q side only (actor and temperature held)
+    critic_warmup_frames: int = 0
 
     #: the ``solo`` node: fields of :class:`RunSettings` (a dict, so that BenchMARL's
     #: reload can update it from a run's saved config)

@@ -4,7 +4,7 @@ Shapes: ``(*batch, n_agents, d) -> (*batch, n_agents, d)``. Everything in it tra
 """
 from __future__ import annotations
 
-from typing import Sequence, Type
+from typing import Optional, Sequence, Type
 
 import torch
 from torch import nn
@@ -13,22 +13,38 @@ from torchrl.modules import MLP, MultiAgentMLP
 from benchmarl_mates.models.solo_network import head_parameter_names
 
 #: ``plain`` is the paper's adapter; ``identity`` is residual, ``x + MLP(x)``, with the
-#: last layer zeroed so that C_phi is the identity (MATES policy == solo policy) at start.
-ADAPTER_INITS = ("plain", "identity")
+#: last layer zeroed so that C_phi is the identity (MATES policy == solo policy) at start;
+#: ``solo_view`` is residual on the solo view, ``SoloView(x) + MLP(x)``, last layer zeroed:
+#: at start N_i reads as the counterpart shows it (MATES policy == the paper's Solo).
+ADAPTER_INITS = ("plain", "identity", "solo_view")
 #: ``none``: C_phi reads its input as it is; ``layer``: each sample's input is standardised
 #: over its features first (flat: LayerNorm over d; images: over C, H, W), with no
 #: parameters, so the counts of Table I are unchanged. The residual adds the raw input.
 ADAPTER_INPUT_NORMS = ("none", "layer")
 
 
-def _check_choices(init: str, input_norm: str) -> None:
+def _check_choices(init: str, input_norm: str, residual_view: Optional[nn.Module]) -> None:
     if init not in ADAPTER_INITS:
         raise ValueError(f"adapter_init must be one of {ADAPTER_INITS}, got '{init}'")
     if input_norm not in ADAPTER_INPUT_NORMS:
         raise ValueError(f"adapter_input_norm must be one of {ADAPTER_INPUT_NORMS}, got '{input_norm}'")
+    if (init == "solo_view") != (residual_view is not None):
+        raise ValueError("adapter_init=solo_view takes a residual_view (SoloView), and only it does")
 
 
-class ObservationAdapter(nn.Module):
+class ResidualAdapter(nn.Module):
+    """What the adapters share: ``out = residual(x) + net(norm(x))`` (``identity``: the
+    residual is ``x``; ``solo_view``: the solo view of ``x``), or ``net(norm(x))`` (``plain``)."""
+
+    def _set_residual(self, init: str, residual_view: Optional[nn.Module]) -> None:
+        self.residual = init != "plain"
+        self.residual_view = residual_view if residual_view is not None else nn.Identity()
+
+    def _adapt(self, observation: torch.Tensor, adapted: torch.Tensor) -> torch.Tensor:
+        return self.residual_view(observation) + adapted if self.residual else adapted
+
+
+class ObservationAdapter(ResidualAdapter):
     """``Linear(d, h) -> act -> ... -> Linear(h, d)``, one set of weights shared by the agents
     (or one per agent when ``share_params`` is False)."""
 
@@ -42,10 +58,11 @@ class ObservationAdapter(nn.Module):
         init: str,
         device,
         input_norm: str = "none",
+        residual_view: Optional[nn.Module] = None,
     ):
         super().__init__()
-        _check_choices(init, input_norm)
-        self.residual = init == "identity"
+        _check_choices(init, input_norm, residual_view)
+        self._set_residual(init, residual_view)
         self.input_norm = (
             nn.LayerNorm(n_features, elementwise_affine=False, device=device)
             if input_norm == "layer"
@@ -74,18 +91,20 @@ class ObservationAdapter(nn.Module):
                         param.zero_()
 
     def forward(self, observation: torch.Tensor) -> torch.Tensor:
-        adapted = self.mlp(self.input_norm(observation))
-        return observation + adapted if self.residual else adapted
+        return self._adapt(observation, self.mlp(self.input_norm(observation)))
 
 
-class ConvObservationAdapter(nn.Module):
+class ConvObservationAdapter(ResidualAdapter):
     """C_phi for image observations: ``Conv2d(c, h, 3, p1) -> ReLU -> Conv2d(h, c, 3, p1)``,
     one set of weights shared by the agents. Shapes: ``(*batch, C, H, W)`` to the same."""
 
-    def __init__(self, n_channels: int, hidden_channels: int, init: str, device, input_norm: str = "none"):
+    def __init__(
+        self, n_channels: int, hidden_channels: int, init: str, device, input_norm: str = "none",
+        residual_view: Optional[nn.Module] = None,
+    ):
         super().__init__()
-        _check_choices(init, input_norm)
-        self.residual = init == "identity"
+        _check_choices(init, input_norm, residual_view)
+        self._set_residual(init, residual_view)
         self.input_norm = (
             nn.GroupNorm(1, n_channels, affine=False, device=device) if input_norm == "layer" else nn.Identity()
         )
@@ -101,5 +120,4 @@ class ConvObservationAdapter(nn.Module):
 
     def forward(self, observation: torch.Tensor) -> torch.Tensor:
         image = observation.flatten(0, -4)
-        adapted = self.conv(self.input_norm(image)).view(observation.shape)
-        return observation + adapted if self.residual else adapted
+        return self._adapt(observation, self.conv(self.input_norm(image)).view(observation.shape))

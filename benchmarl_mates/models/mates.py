@@ -24,6 +24,7 @@ from benchmarl.models.mlp import Mlp
 from benchmarl_mates.models.adapter import ADAPTER_INITS, ADAPTER_INPUT_NORMS
 from benchmarl_mates.models.roles import ADAPTER, RoleModel, SoloBackedConfig
 from benchmarl_mates.models.solo_network import FrozenBackbone, SoloNetwork
+from benchmarl_mates.models.solo_view import solo_view_for
 
 
 class Mates(RoleModel, Model):
@@ -33,8 +34,9 @@ class Mates(RoleModel, Model):
         backbone (dict): the solo network's model config.
         checkpoint (str): the solo experiment's BenchMARL checkpoint.
         train_head (bool): train the backbone's last layer (MATES critic) or not (MATES-NH).
-        adapter_init (str): ``identity`` (residual, zero last layer; the default) or ``plain``
-            (the paper's).
+        adapter_init (str): ``identity`` (residual ``x + C(x)``, zero last layer; the
+            default), ``solo_view`` (residual ``SoloView(x) + C(x)``, zero last layer: MATES
+            starts as the paper's Solo, N_i unseen) or ``plain`` (the paper's).
         adapter_input_norm (str): ``none`` (the paper's) or ``layer``: the adapter's input
             standardised per sample over its features, with no parameters.
         random_backbone (bool): a frozen randomly initialised backbone instead of the solo
@@ -43,6 +45,8 @@ class Mates(RoleModel, Model):
         q_slot (int, optional): which Q-network of a multi-Q solo critic to load.
         lr (float, optional): learning rate of the trainable tensors (read by MATES'
             algorithms); ``None`` uses ``experiment.lr``.
+        solo_view (dict, optional): where N_i is and the counterpart's value of it
+            (``models/solo_view.py``), for ``adapter_init=solo_view``.
     """
 
     def __init__(
@@ -56,6 +60,7 @@ class Mates(RoleModel, Model):
         q_slot: Optional[int],
         lr: Optional[float],
         check_finite: bool,
+        solo_view: Optional[Dict[str, Any]],
         **kwargs,
     ):
         super().__init__(**kwargs)
@@ -63,6 +68,19 @@ class Mates(RoleModel, Model):
         self.adapter_input_norm = adapter_input_norm
         self.check_finite = check_finite
         self.feature_sizes = [self.input_spec[key].shape[-1] for key in self.in_keys]
+        if adapter_init == "solo_view" and solo_view is None:
+            raise ValueError(
+                f"{type(self).__name__} for group '{self.agent_group}': adapter_init=solo_view "
+                "needs the task's solo view (where N_i is, and what the single-agent "
+                "counterpart shows there), which MATES' algorithms (algorithm=ippo|isac) fill "
+                "in for this package's tasks; elsewhere use adapter_init=identity."
+            )
+        #: the residual path of adapter_init=solo_view (None otherwise)
+        self.residual_view = (
+            solo_view_for(solo_view, self.in_keys, self.feature_sizes, self.device)
+            if adapter_init == "solo_view"
+            else None
+        )
         self.adapter = self.new_adapter()
         self.backbone = FrozenBackbone(
             backbone=backbone,
@@ -71,6 +89,7 @@ class Mates(RoleModel, Model):
             random_backbone=random_backbone,
             q_slot=q_slot,
             lr=lr,
+            solo_view=None,  # the adapter's output is the solo network's view
             **kwargs,
         )
         solo = self.backbone.model
@@ -151,11 +170,15 @@ class MatesFields(SoloBackedConfig):
     adapter_input_norm: str = MISSING
     check_finite: bool = MISSING
 
+    def needs_solo_view(self) -> bool:
+        return self.adapter_init == "solo_view"
+
     def __post_init__(self):
         if self.adapter_init not in ADAPTER_INITS:
             raise ValueError(
                 f"model.adapter_init must be one of {ADAPTER_INITS}, got '{self.adapter_init}' "
-                "(plain: the paper's adapter; identity: starts as the solo policy)."
+                "(plain: the paper's adapter; identity: starts as the solo policy; solo_view: "
+                "starts as the paper's Solo, N_i unseen)."
             )
         if self.adapter_input_norm not in ADAPTER_INPUT_NORMS:
             raise ValueError(

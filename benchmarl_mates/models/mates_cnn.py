@@ -32,6 +32,7 @@ class MatesCnn(Mates):
             init=self.adapter_init,
             device=self.device,
             input_norm=self.adapter_input_norm,
+            residual_view=self.residual_view,
         )
 
     def shared_module_names(self) -> List[str]:

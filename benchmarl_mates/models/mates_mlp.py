@@ -41,6 +41,7 @@ class MatesMlp(Mates):
             init=self.adapter_init,
             device=self.device,
             input_norm=self.adapter_input_norm,
+            residual_view=self.residual_view,
         )
 
     def _perform_checks(self):

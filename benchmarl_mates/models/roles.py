@@ -37,6 +37,8 @@ class SoloBackedConfig(PackageModelConfig):
     in before the models are built (:meth:`needs_solo_checkpoint` says whether the solo
     phase must run). ``q_slot`` picks one Q-network of a multi-Q solo critic; ``lr`` is the
     learning rate of this model's trainable tensors (``None``: ``experiment.lr``).
+    ``solo_view`` (where N_i is and the counterpart's value of it, ``models/solo_view.py``)
+    is filled in by MATES' algorithms for a model that :meth:`needs_solo_view`.
     """
 
     backbone: Optional[Dict[str, Any]] = MISSING
@@ -44,6 +46,11 @@ class SoloBackedConfig(PackageModelConfig):
     random_backbone: bool = MISSING
     q_slot: Optional[int] = MISSING
     lr: Optional[float] = MISSING
+    solo_view: Optional[Dict[str, Any]] = MISSING
+
+    def needs_solo_view(self) -> bool:
+        """Whether this model shows the solo network N_i as the counterpart shows it."""
+        return False
 
     def needs_solo_checkpoint(self) -> bool:
         """Whether this model loads solo weights (not so for the frozen random backbone)."""

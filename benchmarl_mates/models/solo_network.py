@@ -20,6 +20,7 @@ from benchmarl.models.common import Model, ModelConfig, parse_model_config
 
 from benchmarl_mates.checkpoints import CheckpointError, copy_tensors, critic_kind, network_state
 from benchmarl_mates.models.roles import FINETUNED, FROZEN, NETWORK, RoleModel, SoloBackedConfig, VALUE_HEAD
+from benchmarl_mates.models.solo_view import solo_view_for
 
 
 def model_config_from_dict(config: Dict[str, Any]) -> ModelConfig:
@@ -59,6 +60,8 @@ class SoloNetwork(RoleModel, Model):
             backbone ablation; must be asked for, never a fallback).
         q_slot (int, optional): which Q-network of a multi-Q solo critic to load.
         lr (float, optional): read by MATES' algorithms, not by the model.
+        solo_view (dict, optional): N_i replaced by the counterpart's value before the
+            network (``models/solo_view.py``; the Solo baseline); ``None``: inputs as they are.
     """
 
     #: Accept a solo first layer narrower than this model's input (full fine-tuning).
@@ -71,6 +74,7 @@ class SoloNetwork(RoleModel, Model):
         random_backbone: bool,
         q_slot: Optional[int],
         lr: Optional[float],
+        solo_view: Optional[Dict[str, Any]],
         **kwargs,
     ):
         super().__init__(**kwargs)
@@ -99,6 +103,11 @@ class SoloNetwork(RoleModel, Model):
         )
         self.in_keys = self.model.in_keys
         self.out_keys = self.model.out_keys
+        self.view_key, self.view = None, None
+        if solo_view is not None:
+            (self.view_key,) = [k for k in self.in_keys if (k[-1] if isinstance(k, tuple) else k) == solo_view["key"]]
+            size = self.input_spec[self.view_key].shape[-1]
+            self.view = solo_view_for(solo_view, [self.view_key], [size], self.device)
         self.checkpoint = checkpoint
         if checkpoint is not None:
             self.load_solo(self.model.named_parameters(), slot=q_slot)
@@ -150,7 +159,12 @@ class SoloNetwork(RoleModel, Model):
         return [f"model.{name}" for name in inner()] if inner is not None else []
 
     def _forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        return self.model(tensordict)
+        if self.view is None:
+            return self.model(tensordict)
+        solo_input = tensordict.select(*self.in_keys)  # new structure, same tensors
+        solo_input.set(self.view_key, self.view(solo_input.get(self.view_key)))
+        tensordict.set(self.out_key, self.model(solo_input).get(self.out_key))
+        return tensordict
 
 
 class FrozenBackbone(SoloNetwork):
@@ -159,10 +173,12 @@ class FrozenBackbone(SoloNetwork):
 
     Args:
         train_head (bool): keep the last layer trainable.
+        mask_neighbours (bool): read by MATES' algorithms, which then fill in ``solo_view``
+            (the paper's Solo: no access to neighbour information).
         **kwargs: see :class:`SoloNetwork`.
     """
 
-    def __init__(self, train_head: bool, **kwargs):
+    def __init__(self, train_head: bool, mask_neighbours: bool = False, **kwargs):
         super().__init__(**kwargs)
         self.head = head_parameter_names(self.model) if train_head else []
         for name, param in self.model.named_parameters():
@@ -199,6 +215,10 @@ class FrozenBackboneConfig(SoloBackedConfig):
 
     registry_name = "frozen_backbone"
     train_head: bool = MISSING
+    mask_neighbours: bool = MISSING
+
+    def needs_solo_view(self) -> bool:
+        return self.mask_neighbours
 
     @staticmethod
     def associated_class():

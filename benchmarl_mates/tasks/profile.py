@@ -7,7 +7,9 @@ BenchMARL task name ("env/task"), and algorithms ask it (``profile_of``).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, Dict, List, Tuple
+from typing import Any, Callable, Dict, List, Optional, Tuple
+
+import torch
 
 from benchmarl.environments.common import TaskClass
 from benchmarl.experiment.callback import Callback
@@ -31,6 +33,9 @@ class TaskProfile:
         check_config: raises, naming the field and a valid value, on a task config the
             environment would reject with a bare assertion (run before the env is built,
             after the team size check that every task gets, ``require_team``).
+        neighbours: (task config, per-agent observation shape) -> a bool tensor of that
+            shape, True where the observation holds N_i (what the multi-agent task adds
+            about other agents); ``None``: the task does not say, so no solo view.
     """
 
     counterpart: Callable[[Dict[str, Any]], Dict[str, Any]]
@@ -40,6 +45,7 @@ class TaskProfile:
     team_key: str = "n_agents"
     eval_team_sizes: Tuple[int, ...] = (2, 4, 8, 12, 16)
     check_config: Callable[[Dict[str, Any]], None] = field(default=lambda config: None)
+    neighbours: Optional[Callable[[Dict[str, Any], Tuple[int, ...]], torch.Tensor]] = None
 
     def callbacks(self) -> List[Callback]:
         """The experiment callbacks that log the task's metrics at every evaluation."""

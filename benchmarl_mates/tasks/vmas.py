@@ -7,7 +7,7 @@ rejects one), so Discovery as in the paper is a task of its own: ``task=vmas/dis
 from __future__ import annotations
 
 from dataclasses import dataclass, MISSING
-from typing import Any, Callable, Dict, Optional
+from typing import Any, Callable, Dict, Optional, Tuple
 
 import torch
 from tensordict import TensorDictBase
@@ -108,6 +108,24 @@ def discovery_counterpart(config: Dict[str, Any]) -> Dict[str, Any]:
     return {**config, "n_agents": 1, "agents_per_target": 1}
 
 
+def _trailing(shape: Tuple[int, ...], start: int) -> torch.Tensor:
+    mask = torch.zeros(shape, dtype=torch.bool)
+    mask[start:] = True
+    return mask
+
+
+def navigation_neighbours(config: Dict[str, Any], shape: Tuple[int, ...]) -> torch.Tensor:
+    """N_i: the agent lidar, every feature after position, velocity and relative goal
+    (none with ``collisions=False``)."""
+    return _trailing(shape, 6)
+
+
+def discovery_neighbours(config: Dict[str, Any], shape: Tuple[int, ...]) -> torch.Tensor:
+    """N_i: the agent lidar after position, velocity and the target lidar (none with
+    ``use_agent_lidar=False``)."""
+    return _trailing(shape, 4 + config["n_lidar_rays_entities"])
+
+
 def check_navigation(config: Dict[str, Any]) -> None:
     """Goal sharing as VMAS' navigation scenario asserts it."""
     if not 1 <= config["agents_with_same_goal"] <= config["n_agents"]:
@@ -132,6 +150,7 @@ NAVIGATION_PROFILE = TaskProfile(
     episode_metrics=navigation_episode,
     headline="steps_to_complete",
     check_config=check_navigation,
+    neighbours=navigation_neighbours,
 )
 DISCOVERY_LIDAR_PROFILE = TaskProfile(
     counterpart=discovery_counterpart,
@@ -139,6 +158,7 @@ DISCOVERY_LIDAR_PROFILE = TaskProfile(
     episode_metrics=discovery_episode,
     headline="targets_covered",
     check_config=check_discovery,
+    neighbours=discovery_neighbours,
 )
 DISCOVERY_HINT = (
     "BenchMARL's vmas/discovery has the agent lidar off (19 features), so N_i is empty "

@@ -110,6 +110,13 @@ def lifelong_counterpart(config: Dict[str, Any]) -> Dict[str, Any]:
     return {**config, "num_agents": 1}
 
 
+def lifelong_neighbours(config: Dict[str, Any], shape) -> torch.Tensor:
+    """N_i: channel 1, the agents (with the agent itself at the centre)."""
+    mask = torch.zeros(shape, dtype=torch.bool)
+    mask[1] = True
+    return mask
+
+
 LIFELONG_PROFILE = TaskProfile(
     counterpart=lifelong_counterpart,
     solo_network=follower_resnet,
@@ -117,6 +124,7 @@ LIFELONG_PROFILE = TaskProfile(
     headline="throughput",
     team_key="num_agents",
     eval_team_sizes=(16, 32, 64, 128, 192),
+    neighbours=lifelong_neighbours,
 )
 
 

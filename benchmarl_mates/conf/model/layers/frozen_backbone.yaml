@@ -6,7 +6,12 @@ backbone: null
 checkpoint: null
 # Keep the last layer trainable
 train_head: false
+# Show the network N_i as the single-agent counterpart shows it (the paper's Solo)
+mask_neighbours: false
 # Keep the random initialisation instead of loading solo weights (must be asked for)
 random_backbone: false
 q_slot: null
 lr: null
+# Where N_i is and what the single-agent counterpart shows there; null: filled in by MATES'
+# algorithms for a model that needs it (model=solo, adapter_init=solo_view)
+solo_view: null

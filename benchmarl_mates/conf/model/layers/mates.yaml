@@ -10,9 +10,10 @@ checkpoint: null
 # Train the backbone's last layer (for critics: MATES' value head)
 train_head: false
 # identity: x + C(x) with the last layer zeroed, so the MATES policy equals the solo
-# policy when multi-agent training starts; plain: the paper's adapter C(x), freshly
-# initialised. identity is the default because the evidence supports it: on Navigation
-# (IPPO, 60k frames, seeds 0-2, reproduce/fig3.sh --scale mini) plain completed 0% of the
+# policy when multi-agent training starts; solo_view: SoloView(x) + C(x), last layer zeroed,
+# so it starts as the paper's Solo (N_i as the single-agent counterpart shows it); plain:
+# the paper's adapter C(x), freshly initialised. identity is the default because the
+# evidence supports it: on Navigation (IPPO, 60k frames, seeds 0-2, reproduce/fig3.sh --scale mini) plain completed 0% of the
 # episodes at every team size, identity about 100% (README, "Reproducing the paper").
 adapter_init: identity
 # none: the adapter reads (o_i, N_i) as it is (the paper's); layer: standardised per sample
@@ -29,5 +30,8 @@ random_backbone: false
 q_slot: null
 # Learning rate of this model's trainable tensors (null: experiment.lr)
 lr: null
+# Where N_i is and what the single-agent counterpart shows there; null: filled in by MATES'
+# algorithms for a model that needs it (model=solo, adapter_init=solo_view)
+solo_view: null
 # Stop at the first nan/inf input, naming its key and agents (a check on every forward)
 check_finite: false

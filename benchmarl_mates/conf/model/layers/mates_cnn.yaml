@@ -10,4 +10,7 @@ adapter_channels: 32
 random_backbone: false
 q_slot: null
 lr: null
+# Where N_i is and what the single-agent counterpart shows there; null: filled in by MATES'
+# algorithms for a model that needs it (model=solo, adapter_init=solo_view)
+solo_view: null
 check_finite: false

@@ -11,4 +11,7 @@ adapter_activation_class: torch.nn.Tanh
 random_backbone: false
 q_slot: null
 lr: null
+# Where N_i is and what the single-agent counterpart shows there; null: filled in by MATES'
+# algorithms for a model that needs it (model=solo, adapter_init=solo_view)
+solo_view: null
 check_finite: false
