@@ -18,6 +18,7 @@ from typing import Any, Dict, Optional, Tuple
 from omegaconf import MISSING
 
 from benchmarl_mates.algorithms.pegmarl import PegMarlSettings
+from benchmarl_mates.algorithms.r2bc import R2bcSettings
 from benchmarl_mates.prerequisites.solo import RunSettings
 
 @dataclass
@@ -31,7 +32,7 @@ class RunSchema:
 
 
 #: Settings nodes (``conf/<name>/default.yaml``) and the dataclass each fills.
-SETTINGS = {"solo": RunSettings, "pegmarl": PegMarlSettings, "expert": RunSettings}
+SETTINGS = {"solo": RunSettings, "pegmarl": PegMarlSettings, "expert": RunSettings, "r2bc": R2bcSettings}
 
 
 @dataclass(frozen=True)
@@ -58,7 +59,7 @@ METHODS: Dict[str, Method] = {
     # Classic MARL on POGEMA: the Follower ResNet's encoder is shared by actor and critic
     "layers/pogema_resnet": Method("layers/pogema_resnet", ("ippo",)),
     "pegmarl": Method("critic_for/pegmarl", algorithm="pegmarl", settings=("solo", "pegmarl")),
-    "r2bc": Method("critic_for/r2bc", algorithm="r2bc", settings=("expert",)),
+    "r2bc": Method("critic_for/r2bc", algorithm="r2bc", settings=("expert", "r2bc")),
 }
 
 

@@ -11,14 +11,23 @@ Classic architecture, trained by behaviour cloning only (no critic, no reward).
   ``(episodes begun in this environment + environment index) mod n_agents``: it moves
   to the next agent at every episode, and one batch covers the whole team. Episode starts
   come from an ``InitTracker`` added to the environments.
-- Behaviour cloning: loss ``-mean log pi_learner(a_expert | o)`` over the expert-controlled
-  samples of the batch (BenchMARL's minibatches and passes), with the distribution the
-  algorithm's actor uses (categorical for POGEMA, tanh-normal for VMAS).
+- Labels accumulate (R2BC: "the resulting per-agent demonstrations are accumulated"): each
+  batch's expert-labelled (o_i, a_expert) pairs join one dataset, the last
+  ``r2bc.dataset_labels`` of them kept (``conf/r2bc/default.yaml``), which replaces
+  BenchMARL's replay buffer under IPPO and ISAC alike. The labels are stored in items of
+  ``n_agents`` labels each (the shared, decentralised actor reads each agent's
+  observation alone, so labels of different agents and steps can share an item).
+- Behaviour cloning: loss ``-mean log pi_learner(a_expert | o)`` over minibatches drawn
+  uniformly from the dataset (BenchMARL's number of updates per batch and minibatch size,
+  in items), with the distribution the algorithm's actor uses (categorical for POGEMA,
+  tanh-normal for VMAS). ``label_age``: how many iterations ago a minibatch's labels
+  were collected, on average.
 - Evaluation uses the learner alone (deterministic actions, required).
 
 Logged under ``train/<group>/r2bc/``: the share of the expert-labelled samples so far from
-each agent index (it cycles), and the learner's agreement with the expert on each new
-batch before training on it (discrete: share of equal actions; continuous: mean distance).
+each agent index (it cycles), the learner's agreement with the expert on each new
+batch before training on it (discrete: share of equal actions; continuous: mean distance),
+and the dataset's size in labels; ``train/<group>/label_age`` per update.
 """
 from __future__ import annotations
 
@@ -29,6 +38,7 @@ from typing import Any, Dict, Iterable, Tuple, Type
 import torch
 from tensordict import TensorDict, TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictModuleBase
+from torchrl.data import LazyTensorStorage, RandomSampler, ReplayBuffer, TensorDictReplayBuffer
 from torchrl.envs import InitTracker, TransformedEnv
 from torchrl.envs.utils import ExplorationType, exploration_type, set_exploration_type
 from torchrl.objectives import LossModule
@@ -48,6 +58,38 @@ from benchmarl_mates.tasks.registry import profile_of
 
 INIT_KEY = "r2bc_episode_start"
 EXPERT_KEY = "r2bc_expert"  # (group, EXPERT_KEY): True where the expert acted
+ITERATION_KEY = "r2bc_iteration"  # (group, ITERATION_KEY): the iteration a label was collected in
+
+
+@dataclass
+class R2bcSettings:
+    """``r2bc.*`` (``conf/r2bc/default.yaml`` says what each is)."""
+
+    dataset_labels: int = 1_000_000
+
+
+def labelled_items(batch: TensorDictBase, group: str, n_agents: int, iteration: int) -> TensorDictBase:
+    """The expert-labelled (o_i, a_expert) of a collected ``batch``, ``n_agents`` to an item:
+    ``(items, n_agents, ...)``, every label marked; the remainder (< n_agents labels) dropped."""
+    mask = batch.get((group, EXPERT_KEY)).squeeze(-1)
+    observation = batch.get((group, "observation"))[mask]
+    action = batch.get((group, "action"))[mask]
+    items = observation.shape[0] // n_agents
+    shape = (items, n_agents)
+    return TensorDict(
+        {
+            group: TensorDict(
+                {
+                    "observation": observation[: items * n_agents].reshape(*shape, *observation.shape[1:]),
+                    "action": action[: items * n_agents].reshape(*shape, *action.shape[1:]),
+                    EXPERT_KEY: torch.ones(*shape, 1, dtype=torch.bool, device=mask.device),
+                    ITERATION_KEY: torch.full((*shape, 1), iteration, device=mask.device),
+                },
+                batch_size=shape,
+            )
+        },
+        batch_size=[items],
+    )
 
 
 class RoundRobinPolicy(TensorDictModuleBase):
@@ -81,25 +123,28 @@ class RoundRobinPolicy(TensorDictModuleBase):
 
 
 class BehaviourCloningLoss(LossModule):
-    """``loss_bc = -mean log pi(a_expert | o)`` over the expert-labelled samples."""
+    """``loss_bc = -mean log pi(a_expert | o)`` over the expert-labelled samples;
+    ``label_age``: the current iteration minus the labels' (``iteration()``)."""
 
-    def __init__(self, actor: TensorDictModule, group: str):
+    def __init__(self, actor: TensorDictModule, group: str, iteration):
         super().__init__()
-        self.actor, self.group = actor, group
+        self.actor, self.group, self.iteration = actor, group, iteration
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         mask = tensordict.get((self.group, EXPERT_KEY)).squeeze(-1)
         dist = self.actor.get_dist(tensordict.select(*self.actor.in_keys).clone())
         log_prob = dist.log_prob(tensordict.get((self.group, "action")))
         loss = -(log_prob * mask).sum() / mask.sum().clamp_min(1)
-        return TensorDict({"loss_bc": loss}, [])
+        age = self.iteration() - tensordict.get((self.group, ITERATION_KEY)).float().mean()
+        return TensorDict({"loss_bc": loss, "label_age": age.detach()}, [])
 
 
 class R2bc:
     """Mixin before a MATES algorithm (``class R2bcIppo(R2bc, MatesIppo)``)."""
 
-    def __init__(self, expert: Dict[str, Any], **kwargs):
+    def __init__(self, expert: Dict[str, Any], r2bc: Dict[str, Any], **kwargs):
         super().__init__(**kwargs)
+        self.r2bc_settings = R2bcSettings(**r2bc)
         if not self.experiment_config.evaluation_deterministic_actions:
             raise ValueError(
                 "R2BC evaluates the learner alone through deterministic actions: set "
@@ -163,7 +208,17 @@ class R2bc:
         return self.expert_policies[group]
 
     def _get_loss(self, group: str, policy_for_loss: TensorDictModule, continuous: bool) -> Tuple[LossModule, bool]:
-        return BehaviourCloningLoss(policy_for_loss, group), False
+        return BehaviourCloningLoss(policy_for_loss, group, lambda: self.experiment.n_iters_performed), False
+
+    def get_replay_buffer(self, group: str, transforms=None) -> ReplayBuffer:
+        """The BC dataset: the last ``r2bc.dataset_labels`` labels (``n_agents`` to an item),
+        sampled uniformly in minibatches of BenchMARL's size."""
+        n_agents = len(self.group_map[group])
+        return TensorDictReplayBuffer(
+            storage=LazyTensorStorage(max(1, self.r2bc_settings.dataset_labels // n_agents), device=self.device),
+            sampler=RandomSampler(),
+            batch_size=self.experiment_config.train_minibatch_size(self.on_policy),
+        )
 
     def _get_parameters(self, group: str, loss: LossModule) -> Dict[str, Iterable]:
         report_parameters(group, loss)
@@ -192,10 +247,12 @@ class R2bc:
             logs["action_distance"] = (guess - labels).norm(dim=-1)[mask].mean().item()
         else:
             logs["agreement"] = (guess == labels)[mask].float().mean().item()
+        items = labelled_items(batch, group, len(self.group_map[group]), self.experiment.n_iters_performed)
+        logs["dataset_labels"] = (len(self.experiment.replay_buffers[group]) + items.shape[0]) * len(self.group_map[group])
         self.experiment.logger.log(
             {f"train/{group}/r2bc/{k}": v for k, v in logs.items()}, step=self.experiment.n_iters_performed
         )
-        return batch
+        return items
 
     def process_loss_vals(self, group: str, loss_vals: TensorDictBase) -> TensorDictBase:
         return loss_vals
@@ -210,6 +267,7 @@ class R2bcIppoConfig(MatesIppoConfig):
     """IPPO's config (the expert's) and the ``expert`` settings; selects :class:`R2bcIppo`."""
 
     expert: Dict[str, Any] = field(default_factory=dict)
+    r2bc: Dict[str, Any] = field(default_factory=dict)
 
     @staticmethod
     def associated_class() -> Type[Algorithm]:
@@ -225,6 +283,7 @@ class R2bcIsacConfig(MatesIsacConfig):
     """ISAC's config (the expert's) and the ``expert`` settings; selects :class:`R2bcIsac`."""
 
     expert: Dict[str, Any] = field(default_factory=dict)
+    r2bc: Dict[str, Any] = field(default_factory=dict)
 
     @staticmethod
     def associated_class() -> Type[Algorithm]:
