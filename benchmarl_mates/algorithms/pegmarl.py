@@ -7,6 +7,12 @@ Discriminators, each an MLP ``[64, 64]`` Tanh with one logit, shared by the agen
 - behaviour ``D(o, a)``: expert (o, a) -> 1, agent (o, a) -> 0;
 - transition ``D_bar(o, a, o')``: expert (o, a, o') -> 1, agent (o, a, o') -> 0.
 
+What they read (``pegmarl.discriminator_input``): ``full``, the whole observation
+(o_i, N_i); ``own``, o_i alone (N_i's positions, from the task profile, dropped). The
+demonstrations come from the single-agent counterpart, where N_i always reads "nobody
+there", so a discriminator that reads N_i can tell agent from expert by the neighbours
+alone and reward staying away from them instead of acting like the expert.
+
 Both train with binary cross-entropy plus the gradient penalty of the reference
 implementation, ``lambda * (||grad_x D(x)||_2 - 1)^2`` at random interpolations ``x``
 between an expert and an agent sample (lambda = 10), with Adam; ``updates`` minibatches
@@ -19,8 +25,26 @@ Shaping (PegMARL's Eq. for the reshaped reward, built here):
 
 with ``D`` and ``D_bar`` the sigmoid of the logits: the behaviour term rewards expert-like
 (o, a), the transition term gates it by whether the step led where the expert's would.
-The public reference code (PeihongYu/dm2, a GAIL learner) shapes with one behaviour
-discriminator and ``log D - log(1 - D)`` (the logit); that is not what is built.
+
+The public reference code (PeihongYu/dm2) has two learners. Its DM2 learner
+(``ippo_learner.py`` with ``GailDiscriminator``) shapes with one behaviour discriminator,
+``r + coef * (log D - log(1 - D))``. Its PegMARL learner (``ippo_learner2.py`` with
+``GailDiscriminator2``) uses both: ``r + coef * D_bar(o, a, o') * (log D - log(1 - D))``,
+the behaviour logit gated by the transition discriminator's output. Built here instead is
+the paper's ``-log(1 - D)`` form of the behaviour term (always >= 0; the logit can be
+negative). Where the schedule differs from the reference's yaml (``gail_*``) and why:
+
+- updates: the reference trains each discriminator ``gail_epoch`` = 120 times per
+  training call, each on ``gail_batch_size`` = 64 random *episodes* (of a 1,024-episode
+  agent buffer and the expert's episodes); here ``updates`` = 10 minibatches of
+  ``batch_size`` = 256 *transitions* of the current batch, so that the discriminators
+  cost a few percent of an iteration on 2 CPU cores, not more than the policy update;
+- learning rate: the reference uses Adam's default 1e-3, here 3e-4 (fewer, smaller
+  updates per batch at a lower rate keep the shaping from moving faster than the policy);
+- ``coef`` (``eta`` here) was tuned per SMAC map there (0.05-0.4, 0.3 on 5v6); 0.3 here;
+- actions: the reference feeds the discrete action index as one scalar, here one-hot
+  (discrete) or the action vector (continuous); its config also carries
+  ``gail_mask_ally_feats``, which its code never reads.
 
 Only the rewards change: the policy and critic are the Classic MARL networks
 (``model=pegmarl``), trained by BenchMARL's IPPO / ISAC unchanged. Logged every
@@ -59,6 +83,18 @@ class PegMarlSettings:
     hidden: int = 64
     gradient_penalty: float = 10.0
     lr: float = 3e-4
+    discriminator_input: str = "full"
+
+    def __post_init__(self):
+        if self.discriminator_input not in DISCRIMINATOR_INPUTS:
+            raise ValueError(
+                f"pegmarl.discriminator_input must be one of {DISCRIMINATOR_INPUTS}, got "
+                f"'{self.discriminator_input}' (full: (o_i, N_i); own: o_i alone)."
+            )
+
+
+#: what the discriminators read: the whole observation (o_i, N_i), or o_i alone
+DISCRIMINATOR_INPUTS = ("full", "own")
 
 
 class Discriminator(nn.Module):
@@ -100,7 +136,8 @@ class PegMarl:
         (group,) = self.group_map
         self.demonstrations = self._demonstrations().load()
         continuous = self.experiment.continuous_actions
-        observation = self.observation_spec[group, "observation"].shape[1:].numel()
+        self.observed = self._observed_features(group)
+        observation = int(self.observed.sum())
         action = self.action_spec[group, "action"]
         self.n_actions = None if continuous else int(action.space.n)
         width = action.shape[-1] if continuous else self.n_actions
@@ -140,11 +177,25 @@ class PegMarl:
             cache_dir=self.solo.cache_path(),
         )
 
+    def _observed_features(self, group: str) -> torch.Tensor:
+        """Which flattened observation features the discriminators read (a bool mask)."""
+        shape = tuple(self.observation_spec[group, "observation"].shape[1:])
+        if self.settings.discriminator_input == "full":
+            return torch.ones(shape, dtype=torch.bool, device=self.device).flatten()
+        task = task_name(self.experiment.task)
+        neighbours = profile_of(task).neighbours
+        if neighbours is None:
+            raise ValueError(
+                f"pegmarl.discriminator_input=own reads o_i without N_i, but the profile of "
+                f"{task} does not say where N_i is: use pegmarl.discriminator_input=full."
+            )
+        return ~neighbours(dict(self.experiment.task.config), shape).flatten().to(self.device)
+
     def _inputs(self, observation, action, next_observation):
         """Flattened per-sample discriminator inputs ``(behaviour, transition)``."""
         n_dims = len(self.demonstrations["observation"].shape) - 1
-        o = observation.flatten(-n_dims).float()
-        o_next = next_observation.flatten(-n_dims).float()
+        o = observation.flatten(-n_dims)[..., self.observed].float()
+        o_next = next_observation.flatten(-n_dims)[..., self.observed].float()
         a = F.one_hot(action.long(), self.n_actions).float() if self.n_actions else action.float()
         return torch.cat([o, a], -1), torch.cat([o, a, o_next], -1)
 

@@ -130,5 +130,5 @@ class Demonstrations:
 def _frozen(network: Dict[str, Any], checkpoint: str) -> FrozenBackboneConfig:
     return FrozenBackboneConfig(
         backbone=network, checkpoint=checkpoint, train_head=False, random_backbone=False,
-        q_slot=None, lr=None,
+        q_slot=None, lr=None, solo_view=None, mask_neighbours=False,  # the counterpart's own N_i
     )

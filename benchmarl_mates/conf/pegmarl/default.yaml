@@ -19,3 +19,6 @@ hidden: 64
 gradient_penalty: 10.0
 # Adam learning rate of the discriminators
 lr: 0.0003
+# What the discriminators read: full, the whole observation (o_i, N_i); own, o_i alone.
+# The demonstrations come from the single-agent counterpart, where N_i reads "nobody there"
+discriminator_input: full
