@@ -6,6 +6,6 @@
 # Writes reproduce/results/fig2/<scale>/{raw.csv,curves.csv,table.md,fig2.png}.
 source "$(dirname "$0")/common.sh"
 rm -f "$OUT/fig2/sweeps/"*.yaml
-sweep fig2 layers/mlp layers/pogema_resnet model=mates,mates_nh model.adapter_init=plain,identity
-sweep fig2 layers/mlp layers/pogema_resnet model=CLASSIC,solo,finetune,pegmarl,r2bc
+sweep fig2 layers/mlp layers/pogema_resnet model=mates,mates_nh model.adapter_init=plain,identity,solo_view
+sweep fig2 layers/mlp layers/pogema_resnet model=CLASSIC,solo,solo_visible,finetune,pegmarl,r2bc
 finish fig2

@@ -6,6 +6,6 @@
 # Writes reproduce/results/fig3/<scale>/{raw.csv,team_sizes.csv,table.md,fig3.png}.
 source "$(dirname "$0")/common.sh"
 rm -f "$OUT/fig3/sweeps/"*.yaml
-sweep fig3 layers/mlp layers/pogema_resnet model=mates,mates_nh model.adapter_init=plain,identity
-sweep fig3 layers/mlp layers/pogema_resnet model=CLASSIC,solo,finetune,pegmarl,r2bc
+sweep fig3 layers/mlp layers/pogema_resnet model=mates,mates_nh model.adapter_init=plain,identity,solo_view
+sweep fig3 layers/mlp layers/pogema_resnet model=CLASSIC,solo,solo_visible,finetune,pegmarl,r2bc
 finish fig3

@@ -27,6 +27,7 @@ METHODS = {
     "MATES": "mates",
     "MATES-NH": "mates_nh",
     "Solo": "solo",
+    "Solo (N_i visible)": "solo_visible",
     "Full fine-tuning": "finetune",
     "Random policy": "random",
     "Adapter-only": "adapter_only",

@@ -138,3 +138,47 @@ def test_a_missing_expert_checkpoint_is_refused(tmp_path):
 def test_an_unknown_expert_experiment_field_is_named(tmp_path):
     with pytest.raises(ValueError, match=r"expert.experiment has unknown experiment fields \['max_frames'\]"):
         _build(tmp_path, "r2bc", "ippo", "vmas/navigation", "+expert.experiment.max_frames=10")
+
+
+def test_r2bc_accumulates_its_labels_across_iterations(tmp_path):
+    experiment = _build(tmp_path, "r2bc", "ippo", "vmas/navigation", "experiment.max_n_frames=1800")
+    n_agents = len(experiment.group_map["agents"])
+    experiment.run()
+    dataset = experiment.replay_buffers["agents"]
+    stored = dataset.storage.get(list(range(len(dataset))))
+    # one label per collected frame (600 a batch), n_agents to an item, every batch kept
+    assert len(dataset) == 3 * (600 // n_agents)
+    assert stored["agents", "r2bc_iteration"].unique().tolist() == [0, 1, 2]
+    assert stored["agents", EXPERT_KEY].all()
+    ages = _logged(tmp_path, "train_agents_label_age")
+    assert ages[0] == 0 and ages[-1] > 0  # later updates train on earlier iterations' labels
+    assert _logged(tmp_path, "train_agents_r2bc_dataset_labels") == [600 // n_agents * n_agents * i for i in (1, 2, 3)]
+
+
+def test_r2bc_dataset_keeps_the_newest_labels(tmp_path):
+    experiment = _build(tmp_path, "r2bc", "ippo", "vmas/navigation", "experiment.max_n_frames=1800", "r2bc.dataset_labels=600")
+    experiment.run()
+    dataset = experiment.replay_buffers["agents"]
+    stored = dataset.storage.get(list(range(len(dataset))))
+    assert len(dataset) * len(experiment.group_map["agents"]) <= 600
+    assert stored["agents", "r2bc_iteration"].unique().tolist() == [2]
+
+
+@pytest.mark.parametrize("task,own,full", [("vmas/navigation", 6, 18), ("pogema/lifelong", 121, 242)])
+def test_pegmarl_own_discriminator_input_drops_the_neighbours(tmp_path, task, own, full):
+    experiment = _build(tmp_path, "pegmarl", "ippo", task, "pegmarl.discriminator_input=own")
+    algorithm = experiment.algorithm
+    width = algorithm.behaviour.net[0].in_features - own
+    assert algorithm.transition.net[0].in_features == 2 * own + width
+    assert _build(tmp_path, "pegmarl", "ippo", task).algorithm.behaviour.net[0].in_features == full + width
+    spec = experiment.observation_spec["agents", "observation"]
+    observation = spec.rand()
+    action = experiment.action_spec["agents", "action"].rand()
+    moved = observation.clone()
+    moved.flatten(-len(spec.shape) + 1)[..., ~algorithm.observed] += 1.0  # N_i moved
+    assert all(torch.equal(a, b) for a, b in zip(algorithm._inputs(observation, action, observation), algorithm._inputs(moved, action, moved)))
+
+
+def test_an_unknown_discriminator_input_is_named(tmp_path):
+    with pytest.raises(ValueError, match=r"pegmarl.discriminator_input must be one of \('full', 'own'\), got 'both'"):
+        _build(tmp_path, "pegmarl", "ippo", "vmas/navigation", "pegmarl.discriminator_input=both")

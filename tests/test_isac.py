@@ -144,3 +144,45 @@ def test_paper_classic_isac_count_includes_the_loss_scalars(trained):
         n: b.numel() for n, b in experiment.losses["agents"].named_buffers() if not n.startswith("target_")
     }
     assert sum(scalars.values()) == 3, scalars
+
+
+def _side(loss, name):
+    params = getattr(loss, name).flatten_keys(".")
+    return {k: p.detach().clone() for k, p in params.items() if p.requires_grad}
+
+
+def test_critic_warmup_holds_the_actor_and_temperature_while_the_q_side_trains(tmp_path):
+    from benchmarl.experiment.callback import Callback
+
+    overrides = ci_overrides(tmp_path, "mates", "vmas/navigation")
+    overrides[0] = "algorithm=isac"
+    # the CI experiment collects 600 frames per batch: the first batch trains the Q side only
+    experiment = experiment_from_overrides([*overrides, "algorithm.critic_warmup_frames=600"])
+    loss = experiment.losses["agents"]
+    states = []
+
+    class AfterEachBatch(Callback):
+        def on_train_end(self, training_td, group):
+            states.append((_side(loss, "actor_network_params"), _side(loss, "qvalue_network_params"),
+                           loss.log_alpha.detach().clone()))
+
+    callback = AfterEachBatch()
+    callback.experiment = experiment
+    experiment.callbacks = [*experiment.callbacks, callback]
+    start = (_side(loss, "actor_network_params"), _side(loss, "qvalue_network_params"), loss.log_alpha.detach().clone())
+    experiment.run()
+    (actor_0, q_0, alpha_0), (actor_1, q_1, alpha_1), (actor_2, _, alpha_2) = start, *states
+    assert actor_0 and all(torch.equal(p, actor_0[k]) for k, p in actor_1.items())  # held
+    assert torch.equal(alpha_1, alpha_0)
+    assert all(not torch.equal(p, q_0[k]) for k, p in q_1.items())  # the Q side trained
+    # the batch after the warm-up trains the actor and the temperature
+    assert all(not torch.equal(p, actor_1[k]) for k, p in actor_2.items())
+    assert not torch.equal(alpha_2, alpha_1)
+
+
+def test_the_solo_phase_has_no_critic_warmup(tmp_path):
+    overrides = ci_overrides(tmp_path, "mates", "vmas/navigation")
+    overrides[0] = "algorithm=isac"
+    experiment = experiment_from_overrides([*overrides, "algorithm.critic_warmup_frames=600"])
+    assert experiment.algorithm.critic_warmup_frames == 600
+    assert experiment.algorithm.plain_algorithm_config().critic_warmup_frames == 0

@@ -19,9 +19,9 @@ CELLS = {
     ("isac", "vmas/navigation"): [],
     ("isac", "vmas/discovery_lidar"): [],
 }
-METHODS = ["mates", "mates_nh", "solo", "classic", "finetune", "random", "adapter_only", "frozen_random"]
+METHODS = ["mates", "mates_nh", "solo", "solo_visible", "classic", "finetune", "random", "adapter_only", "frozen_random"]
 #: Methods that load the solo network (and so run the solo phase).
-LOADS_SOLO = {"mates", "mates_nh", "solo", "finetune"}
+LOADS_SOLO = {"mates", "mates_nh", "solo", "solo_visible", "finetune"}
 
 
 def _model(method, task):
@@ -86,6 +86,7 @@ def test_method_cell_trains_what_it_should(tmp_path, classic_counts, method, alg
         "finetune": classic_counts[algorithm, task],  # every parameter of the solo network
         "random": 0,
         "solo": 0,
+        "solo_visible": 0,
         "adapter_only": _adapter_only_count(experiment, algorithm, task),
     }
     if method in expected:

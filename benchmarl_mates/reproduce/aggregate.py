@@ -30,16 +30,17 @@ from benchmarl_mates.tasks.registry import profile_of
 
 #: model choice -> the paper's method name
 METHOD_NAMES = {
-    "mates": "MATES", "mates_nh": "MATES-NH", "solo": "Solo", "layers/mlp": "Classic MARL",
+    "mates": "MATES", "mates_nh": "MATES-NH", "solo": "Solo", "solo_visible": "Solo (N_i visible)",
+    "layers/mlp": "Classic MARL",
     "layers/pogema_resnet": "Classic MARL", "finetune": "Full fine-tuning", "pegmarl": "PegMARL",
     "r2bc": "R2BC", "random": "Random policy", "adapter_only": "Adapter-only",
     "frozen_random": "Frozen random backbone",
 }
 #: the methods each figure shows (Fig. 2 and 3: MATES and the baselines; Fig. 4: ablations)
 FIGURE_METHODS = {
-    "fig2": ("MATES", "MATES-NH", "Solo", "Classic MARL", "Full fine-tuning", "PegMARL", "R2BC"),
-    "fig3": ("MATES", "MATES-NH", "Solo", "Classic MARL", "Full fine-tuning", "PegMARL", "R2BC"),
-    "fig4": ("MATES", "Solo", "Random policy", "Adapter-only", "Frozen random backbone"),
+    "fig2": ("MATES", "MATES-NH", "Solo", "Solo (N_i visible)", "Classic MARL", "Full fine-tuning", "PegMARL", "R2BC"),
+    "fig3": ("MATES", "MATES-NH", "Solo", "Solo (N_i visible)", "Classic MARL", "Full fine-tuning", "PegMARL", "R2BC"),
+    "fig4": ("MATES", "Solo", "Solo (N_i visible)", "Random policy", "Adapter-only", "Frozen random backbone"),
 }
 
 
