@@ -15,7 +15,9 @@ collected batch, before the batch trains, on MATES variants at the ISAC mini sca
 
 Variants: ``identity`` (the default adapter), ``q_held`` (the Q side's optimizer removed:
 Q adapters and heads hold their start), ``warmup`` (``algorithm.critic_warmup_frames``
-= 2 batches), ``solo_view`` (``model.adapter_init=solo_view``), ``solo_view_warmup``.
+= 2 batches), ``solo_view`` (``model.adapter_init=solo_view``), ``solo_view_warmup``,
+``slow_actor`` / ``slower_actor`` (the actor adapter at 5e-5 / 1e-5, the Q side at 5e-4),
+``slow_actor_solo_view``.
 Each (variant, seed) runs in its own spawned process at one thread; the solo phase comes
 from the cache of the reproduce jobs (same settings, so the same key). Writes
 benchmarks/results/isac_diagnosis_<task>.{json,png}.
@@ -39,6 +41,10 @@ VARIANTS = {
     "warmup": [f"algorithm.critic_warmup_frames={2 * BATCH}"],
     "solo_view": ["model.adapter_init=solo_view"],
     "solo_view_warmup": ["model.adapter_init=solo_view", f"algorithm.critic_warmup_frames={2 * BATCH}"],
+    # a slower actor: the actor adapter at a tenth (a fiftieth) of the Q side's learning rate
+    "slow_actor": ["model.lr=5e-5", "critic_model.lr=5e-4"],
+    "slower_actor": ["model.lr=1e-5", "critic_model.lr=5e-4"],
+    "slow_actor_solo_view": ["model.lr=5e-5", "critic_model.lr=5e-4", "model.adapter_init=solo_view"],
 }
 SAMPLES = 1024
 
@@ -169,14 +175,15 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--task", default="vmas/navigation")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    parser.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=list(VARIANTS))
+    parser.add_argument("--variants", nargs="+", default=list(VARIANTS)[:5], choices=list(VARIANTS))
+    parser.add_argument("--tag", default="", help="output name suffix, so that runs do not overwrite each other")
     parser.add_argument("--batches", type=int, default=4)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--out", default=str(Path(__file__).parent / "results"))
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    stem = out / f"isac_diagnosis_{args.task.replace('/', '_')}"
+    stem = out / (f"isac_diagnosis_{args.task.replace('/', '_')}" + (f"_{args.tag}" if args.tag else ""))
     items = [(v, args.task, s, args.batches) for s in args.seeds for v in args.variants]
     results = []
     with multiprocessing.get_context("spawn").Pool(args.jobs, maxtasksperchild=1) as pool:
