@@ -11,15 +11,11 @@ node, and a default experiment that runs on a plain install (``experiment/mates.
 """
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import Any, Dict, Optional, Tuple
 
 from omegaconf import MISSING
 
-from benchmarl_mates.algorithms.pegmarl import PegMarlSettings
-from benchmarl_mates.algorithms.r2bc import R2bcSettings
-from benchmarl_mates.prerequisites.solo import RunSettings
 
 @dataclass
 class RunSchema:
@@ -31,8 +27,6 @@ class RunSchema:
     solo: Optional[Dict[str, Any]] = MISSING
 
 
-#: Settings nodes (``conf/<name>/default.yaml``) and the dataclass each fills.
-SETTINGS = {"solo": RunSettings, "pegmarl": PegMarlSettings, "expert": RunSettings, "r2bc": R2bcSettings}
 
 
 @dataclass(frozen=True)
@@ -65,8 +59,8 @@ METHODS: Dict[str, Method] = {
 
 def variant_node(method: Method, algorithm: str) -> dict:
     """The ``mates_variant/<method>/<algorithm>`` node (package ``_global_``): the
-    algorithm class and each settings node, copied field by field into the algorithm
-    config (a dict there, so that BenchMARL's reload can update it)."""
+    algorithm class and each settings node, copied whole into the algorithm config (a dict
+    there, so that BenchMARL's reload can update it; the algorithm types and checks it)."""
     return {
         "defaults": [
             f"/algorithm/{method.algorithm}_{algorithm}_config@algorithm",
@@ -74,8 +68,7 @@ def variant_node(method: Method, algorithm: str) -> dict:
             "/mates_run_schema",
             "_self_",
         ],
-        "algorithm": {
-            name: {f.name: f"${{{name}.{f.name}}}" for f in dataclasses.fields(SETTINGS[name])}
-            for name in method.settings
-        },
+        # the whole node, so that a key it does not have (+pegmarl.<typo>=...) reaches the
+        # algorithm, which refuses it (option_checks.settings_from)
+        "algorithm": {name: f"${{{name}}}" for name in method.settings},
     }

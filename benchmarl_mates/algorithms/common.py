@@ -26,6 +26,7 @@ import torch
 from benchmarl_mates.accounting import report_parameters
 from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.models.roles import SoloBackedConfig
+from benchmarl_mates.option_checks import check_experiment, settings_from
 from benchmarl_mates.prerequisites.run import algorithm_fields, spec_shapes
 from benchmarl_mates.prerequisites.solo import check_solo_checkpoint, solo_phase, RunSettings
 from benchmarl_mates.tasks.profile import task_name
@@ -89,7 +90,8 @@ class MatesAlgorithm:
 
     def __init__(self, solo: Dict, **kwargs):
         super().__init__(**kwargs)
-        self.solo = RunSettings(**solo)
+        check_experiment(self.experiment_config)
+        self.solo = settings_from("solo", RunSettings, solo)
         self.prerequisites: Dict[str, str] = {}
         frames = self.experiment_config.get_max_n_frames(self.on_policy)
         if frames <= 0:

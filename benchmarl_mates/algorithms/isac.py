@@ -40,6 +40,7 @@ from benchmarl.algorithms.common import Algorithm
 from benchmarl_mates.algorithms.common import MatesAlgorithm
 from benchmarl_mates.checkpoints import CheckpointError, network_state
 from benchmarl_mates.models.roles import FROZEN, role_models, SoloBackedConfig
+from benchmarl_mates.option_checks import check_option
 
 
 class MatesIsac(MatesAlgorithm, Isac):
@@ -53,6 +54,7 @@ class MatesIsac(MatesAlgorithm, Isac):
         return MatesIsacConfig
 
     def __init__(self, critic_warmup_frames: int, **kwargs):
+        check_option("algorithm.critic_warmup_frames", critic_warmup_frames, "frames")  # before the solo phase
         super().__init__(**kwargs)
         self.critic_warmup_frames = critic_warmup_frames
         critic = self.critic_model_config

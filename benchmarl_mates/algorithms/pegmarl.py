@@ -66,6 +66,7 @@ from benchmarl.algorithms.common import Algorithm
 
 from benchmarl_mates.algorithms.ippo import MatesIppo, MatesIppoConfig
 from benchmarl_mates.algorithms.isac import MatesIsac, MatesIsacConfig
+from benchmarl_mates.option_checks import check_options, settings_from
 from benchmarl_mates.prerequisites.demonstrations import Demonstrations
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import profile_of
@@ -85,7 +86,13 @@ class PegMarlSettings:
     lr: float = 3e-4
     discriminator_input: str = "full"
 
-    def __post_init__(self):
+    def check(self, node: str) -> None:
+        """Types and ranges, as ``<node>.<option>``."""
+        check_options(node, vars(self), {
+            "eta": "nonnegative", "demonstrations": "count", "deterministic_demonstrations": "bool",
+            "updates": "count", "batch_size": "count", "hidden": "count", "gradient_penalty": "nonnegative",
+            "lr": "positive",
+        })
         if self.discriminator_input not in DISCRIMINATOR_INPUTS:
             raise ValueError(
                 f"pegmarl.discriminator_input must be one of {DISCRIMINATOR_INPUTS}, got "
@@ -131,8 +138,8 @@ class PegMarl:
     """Mixin before a MATES algorithm (``class PegMarlIppo(PegMarl, MatesIppo)``)."""
 
     def __init__(self, pegmarl: Dict[str, Any], **kwargs):
+        self.settings = settings_from("pegmarl", PegMarlSettings, pegmarl)  # before the solo phase
         super().__init__(**kwargs)
-        self.settings = PegMarlSettings(**pegmarl)
         (group,) = self.group_map
         self.demonstrations = self._demonstrations().load()
         continuous = self.experiment.continuous_actions

@@ -51,6 +51,7 @@ from benchmarl_mates.algorithms.isac import MatesIsac, MatesIsacConfig
 from benchmarl_mates.accounting import report_parameters
 from benchmarl_mates.checkpoints import CheckpointError, copy_tensors, network_state
 from benchmarl_mates.models.solo_network import model_config_from_dict
+from benchmarl_mates.option_checks import check_options, settings_from
 from benchmarl_mates.prerequisites.run import PrerequisiteRun, spec_shapes
 from benchmarl_mates.prerequisites.solo import check_solo_checkpoint, RunSettings, with_overrides
 from benchmarl_mates.tasks.profile import task_name
@@ -66,6 +67,9 @@ class R2bcSettings:
     """``r2bc.*`` (``conf/r2bc/default.yaml`` says what each is)."""
 
     dataset_labels: int = 1_000_000
+
+    def check(self, node: str) -> None:
+        check_options(node, vars(self), {"dataset_labels": "count"})
 
 
 def labelled_items(batch: TensorDictBase, group: str, n_agents: int, iteration: int) -> TensorDictBase:
@@ -143,14 +147,14 @@ class R2bc:
     """Mixin before a MATES algorithm (``class R2bcIppo(R2bc, MatesIppo)``)."""
 
     def __init__(self, expert: Dict[str, Any], r2bc: Dict[str, Any], **kwargs):
+        self.r2bc_settings = settings_from("r2bc", R2bcSettings, r2bc)  # before any training
+        self.expert_settings = settings_from("expert", RunSettings, expert)
         super().__init__(**kwargs)
-        self.r2bc_settings = R2bcSettings(**r2bc)
         if not self.experiment_config.evaluation_deterministic_actions:
             raise ValueError(
                 "R2BC evaluates the learner alone through deterministic actions: set "
                 "experiment.evaluation_deterministic_actions=true."
             )
-        self.expert_settings = RunSettings(**expert)
         self.expert_checkpoint = self._expert_checkpoint()
         self.record_prerequisite("expert", self.expert_checkpoint)
         self.expert_policies: Dict[str, TensorDictModule] = {}

@@ -25,6 +25,7 @@ from benchmarl_mates.models.adapter import ADAPTER_INITS, ADAPTER_INPUT_NORMS
 from benchmarl_mates.models.roles import ADAPTER, RoleModel, SoloBackedConfig
 from benchmarl_mates.models.solo_network import FrozenBackbone, SoloNetwork
 from benchmarl_mates.models.solo_view import solo_view_for
+from benchmarl_mates.option_checks import check_options
 
 
 class Mates(RoleModel, Model):
@@ -174,6 +175,8 @@ class MatesFields(SoloBackedConfig):
         return self.adapter_init == "solo_view"
 
     def __post_init__(self):
+        super().__post_init__()
+        check_options("model", vars(self), {"train_head": "bool", "check_finite": "bool"})
         if self.adapter_init not in ADAPTER_INITS:
             raise ValueError(
                 f"model.adapter_init must be one of {ADAPTER_INITS}, got '{self.adapter_init}' "

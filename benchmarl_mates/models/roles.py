@@ -13,6 +13,7 @@ from typing import Any, Dict, List, Optional, Tuple
 from torch import nn
 
 from benchmarl_mates.models.package_config import PackageModelConfig
+from benchmarl_mates.option_checks import check_option
 
 #: Trainable C_phi (and, for adapter-only, the adapter architecture trained alone).
 ADAPTER = "adapter"
@@ -51,6 +52,10 @@ class SoloBackedConfig(PackageModelConfig):
     def needs_solo_view(self) -> bool:
         """Whether this model shows the solo network N_i as the counterpart shows it."""
         return False
+
+    def __post_init__(self):
+        check_option("model.lr", self.lr, "positive", optional=True)
+        check_option("model.random_backbone", self.random_backbone, "bool")
 
     def needs_solo_checkpoint(self) -> bool:
         """Whether this model loads solo weights (not so for the frozen random backbone)."""

@@ -21,6 +21,7 @@ from benchmarl.models.common import Model, ModelConfig, parse_model_config
 from benchmarl_mates.checkpoints import CheckpointError, copy_tensors, critic_kind, network_state
 from benchmarl_mates.models.roles import FINETUNED, FROZEN, NETWORK, RoleModel, SoloBackedConfig, VALUE_HEAD
 from benchmarl_mates.models.solo_view import solo_view_for
+from benchmarl_mates.option_checks import check_options
 
 
 def model_config_from_dict(config: Dict[str, Any]) -> ModelConfig:
@@ -219,6 +220,10 @@ class FrozenBackboneConfig(SoloBackedConfig):
 
     def needs_solo_view(self) -> bool:
         return self.mask_neighbours
+
+    def __post_init__(self):
+        super().__post_init__()
+        check_options("model", vars(self), {"train_head": "bool", "mask_neighbours": "bool"})
 
     @staticmethod
     def associated_class():

@@ -17,7 +17,9 @@ from benchmarl.algorithms.common import AlgorithmConfig
 from benchmarl.experiment import ExperimentConfig
 
 from benchmarl_mates.checkpoints import agents_held, CheckpointError
+from benchmarl_mates.option_checks import check_options
 from benchmarl_mates.prerequisites.run import default_cache_dir, find_record, PrerequisiteRun
+from benchmarl_mates.prerequisites.selection import check_selection
 from benchmarl_mates.tasks.registry import profile_of
 
 
@@ -45,6 +47,19 @@ class RunSettings:
     cache_dir: Optional[str] = None
     retrain: bool = False
     select: str = "last"
+
+    def check(self, node: str) -> None:
+        """Types, as ``<node>.<option>`` (``solo``, ``expert``)."""
+        check_options(node, vars(self), {"retrain": "bool"})
+        check_selection(self.select, node)
+        for name in ("experiment", "algorithm"):
+            if not isinstance(getattr(self, name), dict):
+                raise ValueError(
+                    f"{node}.{name}={getattr(self, name)!r}: must be a mapping of {name} fields; e.g. "
+                    f"+{node}.{name}.{EXAMPLE_OVERRIDES[name]}."
+                )
+        if self.checkpoint is not None and not isinstance(self.checkpoint, str):
+            raise ValueError(f"{node}.checkpoint={self.checkpoint!r}: must be a path to a BenchMARL checkpoint (or null).")
 
     def cache_path(self) -> Path:
         """``cache_dir``, or the default cache (``$BENCHMARL_MATES_CACHE``)."""
