@@ -14,6 +14,11 @@ is loaded into it. The policies are parameter-shared (``share_params``), so no t
 shape depends on the team size and the load is exact (a policy with one network per agent
 is refused). ``--overrides`` builds a method that needs no training run (Solo, Random
 policy) from scratch at each size.
+
+Before any size is evaluated, each is placed once: the task's environment is built at
+that size and reset, within ``PLACEMENT_TIMEOUT_S`` seconds (VMAS re-draws positions until
+its agents fit, forever when they cannot); a size that cannot be placed stops the run
+naming it. Each size's results are written as soon as it finishes.
 """
 from __future__ import annotations
 
@@ -22,9 +27,11 @@ import csv
 import json
 import math
 import re
+import signal
 import tempfile
+import threading
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import torch
 from omegaconf import OmegaConf
@@ -35,7 +42,7 @@ from benchmarl.experiment import Experiment
 from benchmarl_mates.algorithms.common import PREREQUISITES_FILE
 from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
-from benchmarl_mates.compose import experiment_from_overrides
+from benchmarl_mates.compose import compose_config, experiment_from_overrides
 from benchmarl_mates.metrics import held_out_metrics
 from benchmarl_mates.tasks.registry import profile_of
 
@@ -47,6 +54,58 @@ _T95 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2
 _REPLACED = re.compile(r"^\+?(task\.(n_agents|num_agents)|experiment\.(save_folder|loggers|create_json|"
                        r"sampling_device|train_device|buffer_device)|solo\.checkpoint|expert\.checkpoint|"
                        r"hydra\..*|reproduce\..*)=")
+
+
+#: seconds a team size may take to be placed (its environment built and reset) before it is refused
+PLACEMENT_TIMEOUT_S = 60
+
+
+class PlacementError(ValueError):
+    """A team size the task cannot place."""
+
+
+def _raise_timeout(signum, frame):
+    raise TimeoutError
+
+
+def check_placement(overrides: List[str], size: int, team_key: str, config_name: str = "config",
+                    timeout_s: Optional[float] = None) -> None:
+    """Builds the task's environment at ``size`` agents and resets it, within ``timeout_s``
+    (default :data:`PLACEMENT_TIMEOUT_S`; bounded in the main thread only); raises
+    :class:`PlacementError` naming the size."""
+    from benchmarl.hydra_config import load_task_config_from_hydra
+
+    timeout_s = PLACEMENT_TIMEOUT_S if timeout_s is None else timeout_s
+    cfg = compose_config([*overrides, f"task.{team_key}={size}"], config_name)
+    task_name = cfg.hydra.runtime.choices.task
+    task = load_task_config_from_hydra(cfg.task, task_name)
+    continuous = task.supports_continuous_actions() and (
+        cfg.experiment.prefer_continuous_actions or not task.supports_discrete_actions()
+    )
+    bounded = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGALRM, _raise_timeout) if bounded else None
+    if bounded:
+        signal.setitimer(signal.ITIMER_REAL, timeout_s)
+    try:
+        env = task.get_env_fun(num_envs=1, continuous_actions=continuous, seed=0, device="cpu")()
+        env.reset()
+        env.close()
+    except TimeoutError:
+        raise PlacementError(
+            f"team size {size}: {task_name} could not place {size} agents within {timeout_s:.0f} s "
+            f"(the environment keeps re-drawing positions when its map cannot hold them): "
+            "evaluate smaller team sizes (--n-agents)."
+        ) from None
+    except (OverflowError, ValueError, RuntimeError, AssertionError) as error:
+        raise PlacementError(
+            f"team size {size}: {task_name} cannot place {size} agents ({type(error).__name__}: "
+            f"{str(error).splitlines()[0] if str(error) else 'no message'}): evaluate smaller team "
+            "sizes (--n-agents), or a larger map."
+        ) from None
+    finally:
+        if bounded:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, previous)
 
 
 def mean_ci95(values: Sequence[float]) -> Tuple[float, float]:
@@ -118,13 +177,23 @@ def evaluate_team_sizes(
     seed: int,
     device: Optional[str] = None,
     config_name: str = "config",
+    finished: Optional[Callable[[Dict[str, object]], None]] = None,
 ) -> Dict[str, object]:
-    """``{"task", "metrics": {size: {metric: {"mean", "ci95", "n", "values"}}}}``."""
+    """``{"task", "headline", "metrics": {size: {metric: {"mean", "ci95", "n", "values"}}}}``;
+    every size is placed first (:func:`check_placement`); ``finished`` gets the results so far
+    after each size."""
     task = next(o.split("=", 1)[1] for o in overrides if o.startswith("task="))
     profile = profile_of(task)
+    if episodes < 1:
+        raise ValueError(f"episodes={episodes}: evaluate at least one episode per team size (--episodes 1 or more).")
+    for size in sizes:
+        if size < 1:
+            raise ValueError(f"team size {size}: every team needs at least one agent (--n-agents 1 or more).")
+        check_placement(overrides, size, profile.team_key, config_name)
     scratch = tempfile.mkdtemp(prefix="mates_team_eval_")
     devices = [f"experiment.{d}_device={device}" for d in ("sampling", "train", "buffer")] if device else []
     results = {}
+    output = {"task": task, "headline": profile.headline, "metrics": results}
     for size in tqdm(sizes, desc="team sizes"):
         experiment = experiment_from_overrides(
             [*overrides, f"task.{profile.team_key}={size}", f"experiment.save_folder={scratch}",
@@ -140,7 +209,9 @@ def evaluate_team_sizes(
             mean, ci = mean_ci95(values)
             results[size][name] = {"mean": mean, "ci95": ci, "n": len(values), "values": values}
         experiment.close()
-    return {"task": task, "headline": profile.headline, "metrics": results}
+        if finished is not None:
+            finished(output)
+    return output
 
 
 def write_results(results: Dict[str, object], out: Path, title: str) -> None:
@@ -174,12 +245,26 @@ def write_results(results: Dict[str, object], out: Path, title: str) -> None:
     plt.close(figure)
 
 
+def _at_least_one(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be 1 or more, got {value}")
+    return value
+
+
 def main(argv: Optional[Sequence[str]] = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarl_mates.evaluate",
+        description=" ".join(__doc__.split("\n\n")[0].split()),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     parser.add_argument("source", nargs="?", type=Path, help="experiment folder or checkpoint file")
     parser.add_argument("--overrides", nargs="+", help="benchmarl.run overrides of a method without training")
-    parser.add_argument("--n-agents", type=int, nargs="+", help="team sizes (default: the task's)")
-    parser.add_argument("--episodes", type=int, default=30)
+    parser.add_argument("--n-agents", type=_at_least_one, nargs="+", help="team sizes (default: the task's)")
+    parser.add_argument("--episodes", type=_at_least_one, default=30, help="held-out episodes per team size")
     parser.add_argument("--seed", type=int, default=1000, help="held-out seed (training uses others)")
     parser.add_argument("--out", type=Path, help="default: <source>/team_sizes or ./team_sizes")
     parser.add_argument("--device", help="sampling/train device (default: the run's)")
@@ -200,9 +285,17 @@ def main(argv: Optional[Sequence[str]] = None) -> None:
     if task is None:
         parser.error("the overrides name no task=...")
     sizes = args.n_agents or profile_of(task).eval_team_sizes
-    results = evaluate_team_sizes(overrides, checkpoint, sizes, args.episodes, args.seed, args.device, config_name)
-    results["source"] = str(checkpoint) if checkpoint else overrides
-    write_results(results, out, title=" ".join(o for o in overrides if "checkpoint=" not in o))
+    title = " ".join(o for o in overrides if "checkpoint=" not in o)
+    source = str(checkpoint) if checkpoint else overrides
+
+    def write(partial):
+        write_results({**partial, "source": source}, out, title=title)
+
+    try:
+        results = evaluate_team_sizes(overrides, checkpoint, sizes, args.episodes, args.seed, args.device,
+                                      config_name, finished=write)
+    except PlacementError as error:
+        parser.error(str(error))
     headline = results["headline"]
     for size, row in results["metrics"].items():
         stats = row[headline]

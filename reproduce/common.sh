@@ -39,7 +39,16 @@ case "$SCALE" in
   *) echo "--scale must be ci, mini or paper, got '$SCALE'" >&2; exit 2 ;;
 esac
 
-CORES=$(nproc)
+positive() {  # name value: a whole number >= 1, or stop naming the option
+  if ! [[ "$2" =~ ^[0-9]+$ ]] || (( 10#$2 < 1 )); then
+    echo "$1 must be a whole number of 1 or more, got '$2'" >&2; exit 2
+  fi
+}
+[[ "$SEEDS" =~ ^[0-9]+(,[0-9]+)*$ ]] || { echo "--seeds must be comma-separated whole numbers (e.g. 0,1,2), got '$SEEDS'" >&2; exit 2; }
+positive --team "$TEAM"
+[[ -z "$JOBS" ]] || positive --jobs "$JOBS"
+# the cores this process may use (nproc would honour OMP_NUM_THREADS instead)
+CORES=$(python -c 'import os; print(len(os.sched_getaffinity(0)))')
 : "${JOBS:=$(( CORES >= 2 ? 2 : 1 ))}"
 # torch/OpenMP threads per job: its share of the cores (a run sharing 2 cores with three
 # other jobs at default threads took 122-136 s per iteration, 14-20 s at one thread)

@@ -72,7 +72,7 @@ def untouched(tmp_path, solo_cache):
 BAD_OVERRIDES = {
     "no solo frames": (["+solo.experiment.max_n_frames=0"], r"solo run would train on 0 frames.*solo.experiment.max_n_frames"),
     "negative frames": (["experiment.max_n_frames=-5"], r"This run would train on -5 frames: set a positive experiment.max_n_frames"),
-    "unknown adapter init": (["model.adapter_init=foo"], r"model.adapter_init must be one of \('plain', 'identity'\), got 'foo'"),
+    "unknown adapter init": (["model.adapter_init=foo"], r"model.adapter_init must be one of \('plain', 'identity', 'solo_view'\), got 'foo'"),
     "unknown adapter input norm": (["model.adapter_input_norm=batch"], r"model.adapter_input_norm must be one of \('none', 'layer'\), got 'batch'"),
     "unknown solo experiment field": (["+solo.experiment.max_frames=10"], r"solo.experiment has unknown experiment fields \['max_frames'\]"),
     "unknown solo algorithm field": (["+solo.algorithm.entropy=0.1"], r"solo.algorithm has unknown algorithm fields \['entropy'\]: .*\+solo.algorithm.entropy_coef=0.0"),
@@ -84,6 +84,21 @@ BAD_OVERRIDES = {
         ["task.n_agents=2", "task.agents_with_same_goal=3"],
         r"task.agents_with_same_goal=3 must lie between 1 and task.n_agents=2",
     ),
+    # options this package owns: typed and range-checked before anything trains
+    "negative learning rate": (["model.lr=-1"], r"model.lr=-1: must be a number > 0 \(or null: unset\); e.g. model.lr=5e-4"),
+    "learning rate not a number": (["model.lr=abc"], r"model.lr='abc': must be a number > 0"),
+    "boolean given a word": (["model.check_finite=maybe"], r"model.check_finite='maybe': must be true or false"),
+    "critic boolean given a word": (["critic_model.train_head=no"], r"model.train_head='no': must be true or false"),
+    "solo boolean given a word": (["solo.retrain=yes"], r"solo.retrain='yes': must be true or false"),
+    "negative shaping weight": (["model=pegmarl", "pegmarl.eta=-1"], r"pegmarl.eta=-1: must be a number >= 0"),
+    "zero discriminator updates": (["model=pegmarl", "pegmarl.updates=0"], r"pegmarl.updates=0: must be a whole number >= 1"),
+    "unknown pegmarl option": (["model=pegmarl", "+pegmarl.etaa=1"], r"pegmarl has no option etaa: its options are eta, .*remove the override or fix its spelling"),
+    "unknown solo option": (["+solo.retrian=true"], r"solo has no option retrian: its options are checkpoint, "),
+    "empty R2BC dataset": (["model=r2bc", "r2bc.dataset_labels=0"], r"r2bc.dataset_labels=0: must be a whole number >= 1"),
+    "zero minibatch size": (["experiment.on_policy_minibatch_size=0"], r"experiment.on_policy_minibatch_size=0: must be a whole number >= 1"),
+    "negative experiment learning rate": (["experiment.lr=-1"], r"experiment.lr=-1.0: must be a number > 0"),
+    "negative critic warm-up": (["algorithm=isac", "algorithm.critic_warmup_frames=-5"], r"algorithm.critic_warmup_frames=-5: must be a whole number >= 0"),
+    "a POGEMA map too small": (["task=pogema/lifelong", "task.size=2"], r"pogema cannot place 64 agents .*task.size=2, task.density=0.3.*use a larger task.size"),
 }
 
 
@@ -269,3 +284,86 @@ def test_a_silent_scratch_folder_of_another_host_is_removed(tmp_path):
     os.utime(remote, (old, old))
     run.checkpoint()
     assert not remote.exists()
+
+
+def test_a_solo_checkpoint_is_not_an_r2bc_expert(tmp_path, untouched):
+    solo = solo_run(tmp_path).checkpoint()
+    before = _checkpoints_under(tmp_path)
+    with pytest.raises(CheckpointError, match=r"expert checkpoint .* comes from a prerequisite run of kind 'solo' \(a policy trained alone"):
+        experiment_from_overrides(ci_overrides(tmp_path, "r2bc", "vmas/navigation", f"expert.checkpoint={solo}"))
+    assert _checkpoints_under(tmp_path) == before
+
+
+def test_a_cache_without_room_stops_before_the_solo_phase_trains(tmp_path, monkeypatch):
+    import collections
+
+    from benchmarl_mates.prerequisites import run
+
+    usage = collections.namedtuple("usage", "total used free")
+    monkeypatch.setattr(run.shutil, "disk_usage", lambda path: usage(2**30, 2**30, 2**10))
+    cache = tmp_path / "full_cache"
+    with pytest.raises(OSError, match=r"The solo cache .*full_cache has 0 MiB free, but the solo run's checkpoint needs about \d+ MiB: .*BENCHMARL_MATES_CACHE"):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.cache_dir={cache}"))
+    assert not _checkpoints_under(cache)
+
+
+@pytest.mark.parametrize("flag,value,message", [
+    ("--episodes", "0", "argument --episodes: must be 1 or more, got 0"),
+    ("--n-agents", "0", "argument --n-agents: must be 1 or more, got 0"),
+    ("--n-agents", "two", "argument --n-agents: must be a whole number, got 'two'"),
+])
+def test_the_evaluator_names_its_own_flags(flag, value, message, capsys):
+    from benchmarl_mates.evaluate import main
+
+    with pytest.raises(SystemExit):
+        main(["--overrides", "algorithm=ippo", "model=random", "task=vmas/navigation", flag, value])
+    assert message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("task,size,message", [
+    ("vmas/navigation", 500, r"team size 500: vmas/navigation could not place 500 agents within 2 s"),
+    ("pogema/lifelong", 40, r"team size 40: pogema/lifelong cannot place 40 agents .*evaluate smaller team sizes \(--n-agents\)"),
+])
+def test_the_evaluator_refuses_a_team_it_cannot_place_before_evaluating_any(tmp_path, monkeypatch, task, size, message):
+    from benchmarl_mates import evaluate
+
+    monkeypatch.setattr(evaluate, "PLACEMENT_TIMEOUT_S", 2)
+    finished = []
+    extra = ["task.size=8"] if task.startswith("pogema") else []
+    with pytest.raises(evaluate.PlacementError, match=message):
+        evaluate.evaluate_team_sizes(["algorithm=ippo", "model=random", f"task={task}", "experiment=ci", *extra],
+                                     None, [2, size], episodes=1, seed=0, finished=finished.append)
+    assert finished == []  # refused before the first size ran
+
+
+def test_the_evaluators_help_is_whole(capsys):
+    from benchmarl_mates.evaluate import main
+
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    assert "written as JSON, CSV and PNG." in " ".join(capsys.readouterr().out.split())
+
+
+@pytest.mark.parametrize("options,message", [
+    (["--jobs", "0"], "--jobs must be a whole number of 1 or more, got '0'"),
+    (["--team", "0"], "--team must be a whole number of 1 or more, got '0'"),
+    (["--seeds", "one"], "--seeds must be comma-separated whole numbers"),
+])
+def test_the_reproduce_scripts_check_their_options(options, message):
+    import subprocess
+    from pathlib import Path
+
+    script = Path(__file__).parents[1] / "reproduce" / "fig2.sh"
+    done = subprocess.run(["bash", str(script), *options], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and message in done.stderr
+
+
+def test_the_reproduce_scripts_count_the_cores_not_omp_threads():
+    import os
+    import subprocess
+    from pathlib import Path
+
+    common = Path(__file__).parents[1] / "reproduce" / "common.sh"
+    done = subprocess.run(["bash", "-c", f"source {common} --scale ci; echo $CORES"], capture_output=True,
+                          text=True, timeout=60, env={**os.environ, "OMP_NUM_THREADS": "1"})
+    assert int(done.stdout.split()[-1]) == len(os.sched_getaffinity(0))

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import io
 import json
 import os
 import shutil
@@ -22,6 +23,8 @@ import time
 from importlib.metadata import version
 from pathlib import Path
 from typing import Any, Dict, List, Optional
+
+import torch
 
 from benchmarl.algorithms import algorithm_config_registry
 from benchmarl.algorithms.common import AlgorithmConfig
@@ -75,6 +78,25 @@ def _plain(value: Any) -> Any:
     if isinstance(value, type):
         return f"{value.__module__}.{value.__qualname__}"
     return value
+
+
+class _ByteCounter(io.RawIOBase):
+    def __init__(self):
+        self.count = 0
+
+    def writable(self) -> bool:
+        return True
+
+    def write(self, data) -> int:
+        self.count += len(data)
+        return len(data)
+
+
+def _saved_bytes(state) -> int:
+    """How many bytes ``torch.save(state)`` writes (counted, not kept)."""
+    counter = _ByteCounter()
+    torch.save(state, counter)
+    return counter.count
 
 
 def spec_shapes(spec) -> Dict[str, List[int]]:
@@ -286,6 +308,24 @@ class PrerequisiteRun:
             ) from None
         return scratch
 
+    def _check_free_space(self, experiment: Experiment, scratch: Path) -> None:
+        """Refuses to train when the cache cannot hold the checkpoint: the experiment's
+        state now plus, off-policy, its replay buffer when full (frames x bytes a frame)."""
+        needed = _saved_bytes(experiment.state_dict())
+        if not experiment.on_policy:
+            fake = experiment.test_env.fake_tensordict()
+            frame = sum(v.numel() * v.element_size() for v in fake.values(True, True)) / max(1, fake.numel())
+            frames = min(experiment.config.get_max_n_frames(False), experiment.config.off_policy_memory_size)
+            needed += int(2 * frames * frame)  # the buffer holds processed keys beside the env's
+        needed = int(needed * 1.1) + (1 << 20)
+        free = shutil.disk_usage(scratch).free
+        if free < needed:
+            raise OSError(
+                f"The {self.kind} cache {self.cache_dir} has {free / 2**20:,.0f} MiB free, but the "
+                f"{self.kind} run's checkpoint needs about {needed / 2**20:,.0f} MiB: free space there "
+                f"or point {CACHE_VARIABLE} (or {self.kind}.cache_dir) at a folder with room."
+            )
+
     def run(self) -> Path:
         """Trains the experiment into a scratch folder, then moves it into the cache."""
         scratch = self._scratch()
@@ -313,7 +353,17 @@ class PrerequisiteRun:
                 ),
                 callbacks=[selection] if selection is not None else None,
             )
-            experiment.run()
+            self._check_free_space(experiment, scratch)
+            try:
+                experiment.run()
+            except (OSError, RuntimeError) as error:
+                if "No space left" in str(error) or "unexpected pos" in str(error):
+                    raise OSError(
+                        f"The {self.kind} cache {self.cache_dir} ran out of disk space while the "
+                        f"{self.kind} run wrote its checkpoint ({error}): free space there or point "
+                        f"{CACHE_VARIABLE} (or {self.kind}.cache_dir) at a folder with room."
+                    ) from error
+                raise
             checkpoints = sorted(scratch.glob("*/checkpoints/checkpoint_*.pt"))
             if selection is not None and selection.selected is None:
                 raise RuntimeError(

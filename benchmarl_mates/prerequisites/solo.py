@@ -66,6 +66,12 @@ class RunSettings:
         return default_cache_dir() if self.cache_dir is None else Path(self.cache_dir).expanduser()
 
 
+#: what each kind of prerequisite run is, for the errors
+RUN_KINDS = {
+    "solo": "a policy trained alone on the task's single-agent counterpart",
+    "expert": "Classic MARL trained on the multi-agent task",
+}
+
 #: an example override of each config a prerequisite run may override, for the error
 EXAMPLE_OVERRIDES = {"experiment": "max_n_frames=600000", "algorithm": "entropy_coef=0.0"}
 
@@ -156,6 +162,12 @@ def check_solo_checkpoint(
                     f"(its replay buffer), but {'a solo policy is trained alone' if kind == 'solo' else f'this team has {agents}'}. {fix}"
                 )
         return
+    held = record.get("key", {}).get("kind")
+    if held is not None and held != kind:
+        raise CheckpointError(
+            f"The {kind} checkpoint {checkpoint} comes from a prerequisite run of kind '{held}' "
+            f"({RUN_KINDS.get(held, held)}), not '{kind}' ({RUN_KINDS.get(kind, kind)}). {fix}"
+        )
     if phase is not None:
         theirs = record.get("key", {})
         fields = ("task", "algorithm") if narrower_observation else ("task", "task_config", "algorithm")

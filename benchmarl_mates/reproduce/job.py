@@ -76,11 +76,15 @@ def team_sizes(cfg: DictConfig, folder: Path) -> None:
     overrides, config_name = run_overrides(Path(status["experiment"]))
     task = HydraConfig.get().runtime.choices.task
     sizes = list(settings.team_sizes or profile_of(task).eval_team_sizes)
-    results = evaluate_team_sizes(
-        overrides, checkpoint, sizes, settings.episodes, seed=1000 + cfg.seed, config_name=config_name
+    title = HydraConfig.get().job.override_dirname
+
+    def write(partial):  # after each size: a stopped evaluation keeps the finished ones
+        write_results({**partial, "source": str(checkpoint or overrides)}, folder, title=title)
+
+    evaluate_team_sizes(
+        overrides, checkpoint, sizes, settings.episodes, seed=1000 + cfg.seed, config_name=config_name,
+        finished=write,
     )
-    results["source"] = str(checkpoint or overrides)
-    write_results(results, folder, title=HydraConfig.get().job.override_dirname)
 
 
 def step(folder: Path, name: str, action) -> bool:

@@ -80,7 +80,15 @@ class PogemaLifelongEnv(EnvBase):
             config["map_name"] = map_name
         else:
             config.update(size=size, density=density)
-        return Grid(GridConfig(**config)).get_obstacles(ignore_borders=True)
+        try:
+            return Grid(GridConfig(**config)).get_obstacles(ignore_borders=True)
+        except OverflowError:  # pogema: "Can't create task", naming none of these
+            where = f"map_name={map_name}" if map_name is not None else f"size={size}, task.density={density}"
+            raise ValueError(
+                f"pogema cannot place {self.num_agents} agents and their goals on the map "
+                f"(task.{where}, task.num_agents={self.num_agents}): use a larger task.size, a "
+                "lower task.density or fewer task.num_agents."
+            ) from None
 
     def _grid_config(self, map_index: int, seed: int) -> GridConfig:
         return GridConfig(
