@@ -4,7 +4,6 @@ import re
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 from benchmarl_mates.reproduce.aggregate import aggregate
 from benchmarl_mates.reproduce.progress import progress
