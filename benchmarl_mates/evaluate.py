@@ -35,6 +35,7 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import torch
 from omegaconf import OmegaConf
+from scipy.stats import t as student_t
 from tqdm import tqdm
 
 from benchmarl.experiment import Experiment
@@ -46,10 +47,6 @@ from benchmarl_mates.compose import compose_config, experiment_from_overrides
 from benchmarl_mates.metrics import held_out_metrics
 from benchmarl_mates.tasks.registry import profile_of
 
-#: two-sided 95% Student-t critical values by degrees of freedom (1-30); beyond, 1.96 + 2.4/df
-_T95 = (12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179,
-        2.160, 2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064,
-        2.060, 2.056, 2.052, 2.048, 2.045, 2.042)
 #: overrides an evaluation replaces: team size, folders, loggers, prerequisite checkpoints
 _REPLACED = re.compile(r"^\+?(task\.(n_agents|num_agents)|experiment\.(save_folder|loggers|create_json|"
                        r"sampling_device|train_device|buffer_device)|solo\.checkpoint|expert\.checkpoint|"
@@ -115,8 +112,7 @@ def mean_ci95(values: Sequence[float]) -> Tuple[float, float]:
     if n < 2:
         return mean, 0.0
     sd = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1))
-    t = _T95[n - 2] if n - 1 <= len(_T95) else 1.96 + 2.4 / (n - 1)
-    return mean, t * sd / math.sqrt(n)
+    return mean, float(student_t.ppf(0.975, n - 1)) * sd / math.sqrt(n)
 
 
 def latest_checkpoint(source: Path) -> Path:

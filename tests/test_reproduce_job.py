@@ -55,6 +55,10 @@ def test_aggregate_pools_seeds_into_the_table_and_figure(tmp_path):
     assert (tmp_path / "fig4" / "fig4.png").stat().st_size > 0
     curves = aggregate("fig2", runs, tmp_path / "fig2").read_text()
     assert "| IPPO vmas/navigation | Classic MARL | steps_to_complete | 1,200 |" in curves  # the last evaluation
+    # Fig. 2 in the paper's two halves; Classic MARL is a direct baseline; no tries, no variants figure
+    assert (tmp_path / "fig2" / "fig2a.png").stat().st_size > 0
+    assert (tmp_path / "fig2" / "fig2b.png").exists() is False  # none of its methods ran
+    assert not (tmp_path / "fig2" / "fig2_variants.png").exists()
 
 
 def test_a_run_with_overrides_beyond_its_place_is_labelled_as_a_variant(tmp_path):
@@ -73,5 +77,6 @@ def test_a_run_with_overrides_beyond_its_place_is_labelled_as_a_variant(tmp_path
     tried = run("model=mates", "model.adapter_init=identity", "algorithm.entropy_coef=0.01",
                 "+solo.algorithm.entropy_coef=0.0", "seed=0")
     assert tried.method == "MATES (identity, algorithm.entropy_coef=0.01, solo.algorithm.entropy_coef=0.0)"
-    assert tried.base_method == "MATES" and tried.seed == 0
+    assert tried.base_method == "MATES" and tried.seed == 0 and tried.is_try
     assert run("model=solo", "seed=0").method == "Solo"
+    assert not run("model=mates", "model.adapter_init=plain", "seed=1").is_try

@@ -36,6 +36,11 @@ METHOD_NAMES = {
     "r2bc": "R2BC", "random": "Random policy", "adapter_only": "Adapter-only",
     "frozen_random": "Frozen random backbone",
 }
+#: Fig. 2's two halves, as the paper's: (a) direct baselines, (b) expert-guided baselines
+FIG2_PANELS = {
+    "fig2a": ("MATES", "MATES-NH", "Solo", "Solo (N_i visible)", "Classic MARL", "Full fine-tuning"),
+    "fig2b": ("MATES", "MATES-NH", "PegMARL", "R2BC"),
+}
 #: the methods each figure shows (Fig. 2 and 3: MATES and the baselines; Fig. 4: ablations)
 FIGURE_METHODS = {
     "fig2": ("MATES", "MATES-NH", "Solo", "Solo (N_i visible)", "Classic MARL", "Full fine-tuning", "PegMARL", "R2BC"),
@@ -64,6 +69,8 @@ class Run:
                     if k not in PLACING and not k.startswith(("reproduce.", "task."))]
         self.method = f"{name} ({', '.join(variant)})" if variant else name
         self.base_method = name
+        #: a try: overrides beyond the run's cell, method, adapter start and seed
+        self.is_try = any(k not in PLACING and not k.startswith(("reproduce.", "task.")) for k in overrides)
         self.experiment = Path(self.status["experiment"])
 
     @property
@@ -110,7 +117,9 @@ def _plot(out: Path, title: str, panels: Dict[Tuple[str, str], Dict[str, List[Tu
           xlabel: str, vlines: Dict[str, Optional[int]], flat: Dict[Tuple[str, str], Dict[str, float]],
           headlines: Sequence[str]):
     """One subplot per (metric, cell): rows are metrics (the paper's first), columns
-    cells; lines with CI bands."""
+    cells; lines with CI bands, one legend outside the axes. Nothing to show: no file."""
+    if not panels and not flat:
+        return
     import matplotlib
 
     matplotlib.use("Agg")
@@ -137,11 +146,23 @@ def _plot(out: Path, title: str, panels: Dict[Tuple[str, str], Dict[str, List[Tu
             axis.set_title(cell)
             axis.set_xlabel(xlabel)
             axis.set_ylabel(metric.replace("_", " "))
-    axes[0][-1].legend(fontsize=7, loc="best")
+    # one legend for the figure, outside the axes, so that no curve hides under it
+    entries = {}
+    for axis in axes.flat:
+        for handle, label in zip(*axis.get_legend_handles_labels()):
+            entries.setdefault(label, handle)
+    width = max([len(label) for label in entries] + [10])
     figure.suptitle(title)
-    figure.tight_layout()
+    figure.tight_layout(rect=(0, 0, 1 - min(0.5, 0.9 * width / (8 * 5 * len(cells) + width)), 0.96))
+    figure.legend(list(entries.values()), list(entries), loc="center right", fontsize=8, frameon=False)
     figure.savefig(out, dpi=110)
     plt.close(figure)
+
+
+def _split(panels, keep) -> Dict:
+    """``panels`` with only the methods for which ``keep(method)`` holds (empty panels dropped)."""
+    kept = {key: {m: v for m, v in group.items() if keep(m)} for key, group in panels.items()}
+    return {key: group for key, group in kept.items() if group}
 
 
 def _write_csv(path: Path, header: List[str], rows: List[list]) -> None:
@@ -152,7 +173,8 @@ def _write_csv(path: Path, header: List[str], rows: List[list]) -> None:
 
 
 def training_curves(runs: List[Run], out: Path) -> List[list]:
-    """Fig. 2: ``raw.csv``, ``curves.csv``, ``table.md`` (last evaluation), ``fig2.png``."""
+    """Fig. 2: ``raw.csv``, ``curves.csv``, ``table.md`` (last evaluation), ``fig2a.png``
+    (direct baselines), ``fig2b.png`` (expert-guided), ``fig2_variants.png`` (tries)."""
     pooled: Dict[Tuple[str, str], Dict[int, List[float]]] = defaultdict(lambda: defaultdict(list))
     raw, offsets = [], {}
     for run in runs:
@@ -175,8 +197,19 @@ def training_curves(runs: List[Run], out: Path) -> List[list]:
         else:
             panels[(headlines[cell], cell)][method] = points
     _write_csv(out / "curves.csv", ["cell", "method", "metric", "frames", "mean", "ci95", "n"], rows)
-    _plot(out / "fig2.png", "Task completion during training (mean, 95% CI)", panels,
-          "environment frames (solo phase included)", offsets, flat, list(headlines.values()))
+    tries = {r.method for r in runs if r.is_try}
+    base = {r.method: r.base_method for r in runs}
+    xlabel = "environment frames (solo phase included)"
+    for name, shown in FIG2_PANELS.items():
+        keep = lambda m: m not in tries and base[m] in shown  # noqa: E731
+        kind = "direct baselines" if name == "fig2a" else "expert-guided baselines"
+        _plot(out / f"{name}.png", f"Task completion during training, {kind} (mean, 95% CI)",
+              _split(panels, keep), xlabel, offsets, _split(flat, keep), list(headlines.values()))
+    if tries:
+        tried = {base[m] for m in tries}
+        keep = lambda m: base[m] in tried  # noqa: E731
+        _plot(out / "fig2_variants.png", "Tries and variants, during training (mean, 95% CI)",
+              _split(panels, keep), xlabel, offsets, _split(flat, keep), list(headlines.values()))
     last = {}
     for cell, method, metric, frames, mean, ci, n in rows:
         last[(cell, method)] = (metric, frames, mean, ci, n)
@@ -206,7 +239,14 @@ def team_size_curves(runs: List[Run], out: Path, figure: str) -> List[list]:
         rows += [[cell, method, metric, s, m, c, len(by_size[s])] for s, m, c in points]
     _write_csv(out / "team_sizes.csv", ["cell", "method", "metric", "n_agents", "mean", "ci95", "n"], rows)
     title = "Team sizes: " + ("baselines" if figure == "fig3" else "ablations") + " (mean, 95% CI)"
-    _plot(out / f"{figure}.png", title, panels, "agents", {}, {}, list(headlines.values()))
+    tries = {r.method for r in runs if r.is_try}
+    base = {r.method: r.base_method for r in runs}
+    _plot(out / f"{figure}.png", title, _split(panels, lambda m: m not in tries), "agents", {}, {},
+          list(headlines.values()))
+    if tries:
+        tried = {base[m] for m in tries}
+        _plot(out / f"{figure}_variants.png", "Team sizes: tries and variants (mean, 95% CI)",
+              _split(panels, lambda m: base[m] in tried), "agents", {}, {}, list(headlines.values()))
     return rows
 
 
