@@ -19,7 +19,8 @@ Q adapters and heads hold their start), ``warmup`` (``algorithm.critic_warmup_fr
 ``slow_actor`` / ``slower_actor`` (the actor adapter at 5e-5 / 1e-5, the Q side at 5e-4),
 ``slow_actor_solo_view``.
 Each (variant, seed) runs in its own spawned process at one thread; the solo phase comes
-from the cache of the reproduce jobs (same settings, so the same key). Writes
+from the cache of the reproduce jobs (same settings, so the same key; runs of this script
+before it set the solo phase's evaluation interval trained their own). Writes
 benchmarks/results/isac_diagnosis_<task>.{json,png}.
 """
 from __future__ import annotations
@@ -53,6 +54,9 @@ def overrides(task: str, seed: int, batches: int, folder: str, extra: List[str],
     return [
         "scale=mini", "algorithm=isac", "model=mates", f"task={task}", f"task.n_agents={n_agents}",
         f"seed={seed}", f"experiment.max_n_frames={batches * BATCH}", f"experiment.evaluation_interval={BATCH}",
+        # the solo phase evaluates as a reproduce job's does, so that its best checkpoint and
+        # cache key are theirs
+        "+solo.experiment.evaluation_interval=12000",
         "experiment.checkpoint_at_end=False", f"experiment.save_folder={folder}", *extra,
     ]
 
