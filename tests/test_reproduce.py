@@ -68,3 +68,11 @@ def test_the_tries_script_refuses_a_scale_whose_budget_it_does_not_change(tmp_pa
     assert result.returncode == 2
     assert "use --scale mini" in result.stderr
     assert not (tmp_path / "out").exists()  # nothing ran
+
+
+@pytest.mark.slow
+def test_the_gpu_cell_script_runs_at_ci_scale_on_the_cpu(tmp_path):
+    result = _script(tmp_path, "gpu_cell.sh", "--device", "cpu", timeout=1800)
+    assert result.returncode == 0, result.stderr[-3000:]
+    for model in ("mates", "layers/mlp"):
+        assert f"algorithm=ippo,model={model},seed=0,task.n_agents=8,task=vmas/navigation: done, train" in result.stdout, result.stdout
