@@ -218,8 +218,11 @@ class R2bc:
         """The BC dataset: the last ``r2bc.dataset_labels`` labels (``n_agents`` to an item),
         sampled uniformly in minibatches of BenchMARL's size."""
         n_agents = len(self.group_map[group])
+        # the storage is allocated whole at the first write: no larger than the run's labels
+        # (one per collected frame)
+        labels = min(self.r2bc_settings.dataset_labels, self.experiment_config.get_max_n_frames(self.on_policy))
         return TensorDictReplayBuffer(
-            storage=LazyTensorStorage(max(1, self.r2bc_settings.dataset_labels // n_agents), device=self.device),
+            storage=LazyTensorStorage(max(1, labels // n_agents), device=self.device),
             sampler=RandomSampler(),
             batch_size=self.experiment_config.train_minibatch_size(self.on_policy),
         )
