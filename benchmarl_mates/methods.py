@@ -27,34 +27,41 @@ class RunSchema:
     solo: Optional[Dict[str, Any]] = MISSING
 
 
-
-
 @dataclass(frozen=True)
 class Method:
-    """``critic``: the ``model@critic_model`` choice; ``algorithms``: BenchMARL's names;
-    ``algorithm``: the algorithm classes' prefix (``<algorithm>_<ippo|isac>_config``);
-    ``settings``: the settings nodes the algorithm reads."""
+    """``label``: the paper's name of the method (figures, Table I); ``algorithms``:
+    BenchMARL's names; ``algorithm``: the algorithm classes' prefix
+    (``<algorithm>_<ippo|isac>_config``); ``settings``: the settings nodes the algorithm
+    reads. The critic a method brings is named in its actor yaml (``conf/model/<name>.yaml``)."""
 
-    critic: str
+    label: str
     algorithms: Tuple[str, ...] = ("ippo", "isac")
     algorithm: str = "mates"
     settings: Tuple[str, ...] = ("solo",)
 
 
 METHODS: Dict[str, Method] = {
-    "mates": Method("critic_for/mates"),
-    "mates_nh": Method("critic_for/mates_nh"),
-    "solo": Method("critic_for/solo"),
-    "solo_visible": Method("critic_for/solo_visible"),
-    "finetune": Method("critic_for/finetune"),
-    "random": Method("critic_for/random"),
-    "adapter_only": Method("critic_for/adapter_only"),
-    "frozen_random": Method("critic_for/frozen_random"),
+    "mates": Method("MATES"),
+    "mates_nh": Method("MATES-NH"),
+    "solo": Method("Solo"),
+    "solo_visible": Method("Solo (N_i visible)"),
+    "finetune": Method("Full fine-tuning"),
+    "random": Method("Random policy"),
+    "adapter_only": Method("Adapter-only"),
+    "frozen_random": Method("Frozen random backbone"),
     # Classic MARL on POGEMA: the Follower ResNet's encoder is shared by actor and critic
-    "layers/pogema_resnet": Method("layers/pogema_resnet", ("ippo",)),
-    "pegmarl": Method("critic_for/pegmarl", algorithm="pegmarl", settings=("solo", "pegmarl")),
-    "r2bc": Method("critic_for/r2bc", algorithm="r2bc", settings=("expert", "r2bc")),
+    "layers/pogema_resnet": Method("Classic MARL", ("ippo",)),
+    "pegmarl": Method("PegMARL", algorithm="pegmarl", settings=("solo", "pegmarl")),
+    "r2bc": Method("R2BC", algorithm="r2bc", settings=("expert", "r2bc")),
 }
+#: the model choice of Classic MARL on the VMAS tasks: BenchMARL's own, no entry above
+CLASSIC_VMAS = "layers/mlp"
+
+
+def model_level_methods() -> Dict[str, Method]:
+    """The methods that differ from Classic MARL in the model alone (the expert-guided
+    baselines change training, and POGEMA's Classic network is Classic MARL)."""
+    return {n: m for n, m in METHODS.items() if m.algorithm == "mates" and not n.startswith("layers/")}
 
 
 def variant_node(method: Method, algorithm: str) -> dict:

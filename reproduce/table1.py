@@ -13,6 +13,7 @@ from pathlib import Path
 
 from benchmarl_mates.accounting import experiment_parameter_counts
 from benchmarl_mates.compose import experiment_from_overrides
+from benchmarl_mates.methods import CLASSIC_VMAS, METHODS as ALL_METHODS
 
 #: column -> (algorithm, task, task overrides); POGEMA built small: counts do not depend on it
 TASKS = {
@@ -22,19 +23,8 @@ TASKS = {
     "Navigation ISAC": ("isac", "vmas/navigation", []),
     "Discovery ISAC": ("isac", "vmas/discovery_lidar", []),
 }
-METHODS = {
-    "Classic MARL": "layers/mlp",
-    "MATES": "mates",
-    "MATES-NH": "mates_nh",
-    "Solo": "solo",
-    "Solo (N_i visible)": "solo_visible",
-    "Full fine-tuning": "finetune",
-    "Random policy": "random",
-    "Adapter-only": "adapter_only",
-    "Frozen random backbone": "frozen_random",
-    "PegMARL": "pegmarl",
-    "R2BC": "r2bc",
-}
+#: Table I's rows, one per method of methods.py (POGEMA's Classic network is Classic MARL's row)
+METHODS = {"Classic MARL": CLASSIC_VMAS, **{m.label: name for name, m in ALL_METHODS.items() if m.label != "Classic MARL"}}
 PAPER = {
     "Classic MARL": [121_542, 142_602, 149_258, 214_538, 224_522],
     "MATES": [8_931, 5_029, 8_383, 8_189, 13_220],

@@ -8,6 +8,7 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from benchmarl_mates.accounting import experiment_parameter_counts
 from benchmarl_mates.algorithms.common import MatesAlgorithm
 from benchmarl_mates.compose import experiment_from_overrides
+from benchmarl_mates.methods import model_level_methods
 from benchmarl_mates.models.roles import FROZEN, SoloBackedConfig
 from conftest import roles, solo_run, solo_tensors
 
@@ -19,7 +20,7 @@ CELLS = {
     ("isac", "vmas/navigation"): [],
     ("isac", "vmas/discovery_lidar"): [],
 }
-METHODS = ["mates", "mates_nh", "solo", "solo_visible", "classic", "finetune", "random", "adapter_only", "frozen_random"]
+METHODS = ["classic", *model_level_methods()]
 #: Methods that load the solo network (and so run the solo phase).
 LOADS_SOLO = {"mates", "mates_nh", "solo", "solo_visible", "finetune"}
 

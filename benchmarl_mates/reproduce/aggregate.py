@@ -25,17 +25,12 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 from omegaconf import OmegaConf
 
 from benchmarl_mates.evaluate import mean_ci95
+from benchmarl_mates.methods import CLASSIC_VMAS, METHODS
 from benchmarl_mates.reproduce.job import read_status
 from benchmarl_mates.tasks.registry import profile_of
 
 #: model choice -> the paper's method name
-METHOD_NAMES = {
-    "mates": "MATES", "mates_nh": "MATES-NH", "solo": "Solo", "solo_visible": "Solo (N_i visible)",
-    "layers/mlp": "Classic MARL",
-    "layers/pogema_resnet": "Classic MARL", "finetune": "Full fine-tuning", "pegmarl": "PegMARL",
-    "r2bc": "R2BC", "random": "Random policy", "adapter_only": "Adapter-only",
-    "frozen_random": "Frozen random backbone",
-}
+METHOD_NAMES = {CLASSIC_VMAS: "Classic MARL", **{name: method.label for name, method in METHODS.items()}}
 #: Fig. 2's two halves, as the paper's: (a) direct baselines, (b) expert-guided baselines
 FIG2_PANELS = {
     "fig2a": ("MATES", "MATES-NH", "Solo", "Solo (N_i visible)", "Classic MARL", "Full fine-tuning"),
