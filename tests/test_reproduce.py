@@ -74,5 +74,6 @@ def test_the_tries_script_refuses_a_scale_whose_budget_it_does_not_change(tmp_pa
 def test_the_gpu_cell_script_runs_at_ci_scale_on_the_cpu(tmp_path):
     result = _script(tmp_path, "gpu_cell.sh", "--device", "cpu", timeout=1800)
     assert result.returncode == 0, result.stderr[-3000:]
-    for model in ("mates", "layers/mlp"):
-        assert f"algorithm=ippo,model={model},seed=0,task.n_agents=8,task=vmas/navigation: done, train" in result.stdout, result.stdout
+    lines = [line for line in result.stdout.splitlines() if ": done, train " in line]
+    assert len(lines) == 2 and all("experiment.train_device=cpu" in line for line in lines), result.stdout
+    assert any("model=mates," in line for line in lines) and any("model=layers/mlp," in line for line in lines)
