@@ -19,6 +19,8 @@ from typing import Dict, List
 
 from omegaconf import OmegaConf
 
+from benchmarl_mates.reproduce.job import read_status
+
 LOGGED = ("behaviour_agent_accuracy", "behaviour_expert_accuracy", "transition_agent_accuracy",
           "transition_expert_accuracy", "shaping")
 
@@ -37,6 +39,8 @@ def read(runs: Path) -> Dict[str, Dict[str, List[List[float]]]]:
         if overrides.get("model") != "pegmarl":
             continue
         folder = overrides_file.parent.parent
+        if not read_status(folder).get("train_done"):
+            continue  # still training, or failed
         choice = overrides.get("pegmarl.discriminator_input", "full")
         for name in LOGGED:
             found[choice][name].append(_logged(folder, name))
