@@ -122,7 +122,9 @@ def _plot(out: Path, title: str, panels: Dict[Tuple[str, str], Dict[str, List[Tu
 
     metrics = sorted({m for m, _ in panels} | {m for m, _ in flat}, key=lambda m: (m not in headlines, m))
     cells = sorted({c for _, c in panels} | {c for _, c in flat})
-    figure, axes = plt.subplots(len(metrics), len(cells), figsize=(5 * len(cells), 3.4 * len(metrics)), squeeze=False)
+    legend_width = 3.5  # inches to the right of the panels, for the one legend
+    figure, axes = plt.subplots(len(metrics), len(cells), figsize=(5 * len(cells) + legend_width, 3.4 * len(metrics) + 0.4),
+                                squeeze=False)
     # one colour per method in every panel (tab20: the default cycle repeats after 10)
     methods = sorted({m for group in (*panels.values(), *flat.values()) for m in group})
     colour = {method: plt.get_cmap("tab20")(i % 20) for i, method in enumerate(methods)}
@@ -146,9 +148,8 @@ def _plot(out: Path, title: str, panels: Dict[Tuple[str, str], Dict[str, List[Tu
     for axis in axes.flat:
         for handle, label in zip(*axis.get_legend_handles_labels()):
             entries.setdefault(label, handle)
-    width = max([len(label) for label in entries] + [10])
     figure.suptitle(title)
-    figure.tight_layout(rect=(0, 0, 1 - min(0.5, 0.9 * width / (8 * 5 * len(cells) + width)), 0.96))
+    figure.tight_layout(rect=(0, 0, 1 - legend_width / figure.get_figwidth(), 0.94))
     figure.legend(list(entries.values()), list(entries), loc="center right", fontsize=8, frameon=False)
     figure.savefig(out, dpi=110)
     plt.close(figure)
