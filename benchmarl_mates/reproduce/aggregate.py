@@ -131,6 +131,9 @@ def _plot(out: Path, title: str, panels: Dict[Tuple[str, str], Dict[str, List[Tu
     for row, metric in enumerate(metrics):
         for column, cell in enumerate(cells):
             axis = axes[row][column]
+            if not panels.get((metric, cell)) and not flat.get((metric, cell)):
+                axis.set_visible(False)  # the metric is not this cell's task's
+                continue
             for method, points in sorted(panels.get((metric, cell), {}).items()):
                 xs, means, cis = zip(*points)
                 axis.plot(xs, means, marker="o", markersize=3, label=method, color=colour[method])
