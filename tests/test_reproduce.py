@@ -40,8 +40,11 @@ def test_the_figure_scripts_run_every_cell_at_ci_scale(tmp_path):
         result = _script(tmp_path, f"{figure}.sh")
         assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
         table = (out / figure / "ci" / "table.md").read_text()
-        assert (out / figure / "ci" / f"{figure}.png").stat().st_size > 0
+        image = "fig2a.png" if figure == "fig2" else f"{figure}.png"  # Fig. 2: (a) direct, (b) expert-guided
+        assert (out / figure / "ci" / image).stat().st_size > 0
         assert (out / figure / "ci" / "raw.csv").is_file()
+        if figure == "fig2":
+            assert (out / figure / "ci" / "fig2b.png").stat().st_size > 0
         cells = {"IPPO vmas/navigation", "IPPO vmas/discovery_lidar", "IPPO pogema/lifelong",
                  "ISAC vmas/navigation", "ISAC vmas/discovery_lidar"}
         for cell in cells:
