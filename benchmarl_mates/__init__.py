@@ -15,7 +15,7 @@ def register() -> None:
     from benchmarl_mates.algorithms.isac import MatesIsacConfig
     from benchmarl_mates.algorithms.pegmarl import PegMarlIppoConfig, PegMarlIsacConfig
     from benchmarl_mates.algorithms.r2bc import R2bcIppoConfig, R2bcIsacConfig
-    from benchmarl_mates.methods import METHODS, RunSchema, variant_node
+    from benchmarl_mates.methods import METHODS, RunSchema, actor_node, critic_node, variant_node
     from benchmarl_mates.models import package_model_configs
     from benchmarl_mates.tasks.pogema.task import PogemaLifelongTaskConfig, PogemaTask
     from benchmarl_mates.tasks.vmas import DiscoveryLidarTaskConfig, MatesVmasTask
@@ -38,7 +38,13 @@ def register() -> None:
     store.store(name="vmas_discovery_lidar_config", group="task", node=DiscoveryLidarTaskConfig)
     store.store(name="pogema_lifelong_config", group="task", node=PogemaLifelongTaskConfig)
     store.store(name="mates_run_schema", node=RunSchema, package="_global_")
+    for config in package_model_configs():
+        if not config.has_own_yaml():
+            store.store(name=config.registry_name, group="model/layers", node=config.layers_node())
     for name, method in METHODS.items():
+        if not name.startswith("layers/"):
+            store.store(name=name, group="model", node=actor_node(name, method))
+            store.store(name=name, group="model/critic_for", node=critic_node(method))
         for algorithm in method.algorithms:
             store.store(
                 name=algorithm,

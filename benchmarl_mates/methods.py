@@ -1,18 +1,19 @@
-"""The paper's methods that are a model choice (``model=<name>``): the critic each brings
-and the algorithms it runs under. Adding a method: its model module in ``models/``, its
-yamls (``conf/model/<name>.yaml`` for the actor, ``conf/model/critic_for/<name>.yaml``
-for the critic), and one line here.
+"""The paper's methods that are a model choice (``model=<name>``): which registered model
+the actor and the critic are, the options each sets, and the algorithms it runs under.
+Adding a method: its model module in ``models/`` (if it needs a new model) and one line
+in :data:`METHODS`; everything else is generated from that line.
 
-For every (method, algorithm) pair, ``register()`` stores the Hydra node
-``mates_variant/<method>/<algorithm>`` that the primary config includes
-(``conf/config.yaml``): it selects the method's critic, this package's algorithm class
-(which prepares the models and keeps frozen tensors out of the optimizers), the ``solo``
-node, and a default experiment that runs on a plain install (``experiment/mates.yaml``).
+``register()`` stores, for every method, the Hydra nodes ``model/<method>`` (the actor: its
+model's ``layers/<actor>`` node plus its options, bringing ``critic_for/<method>`` and the
+runnable default experiment ``experiment/mates.yaml``), ``model/critic_for/<method>`` (the
+critic), and for every algorithm ``mates_variant/<method>/<algorithm>``, which the primary
+config includes (``conf/config.yaml``): this package's algorithm class (which prepares the
+models and keeps frozen tensors out of the optimizers) and the method's settings nodes.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Any, Dict, Optional, Tuple
+from dataclasses import dataclass, field
+from typing import Any, Dict, Mapping, Optional, Tuple
 
 from omegaconf import MISSING
 
@@ -27,32 +28,71 @@ class RunSchema:
     solo: Optional[Dict[str, Any]] = MISSING
 
 
+def follows_actor(*fields: str) -> Dict[str, str]:
+    """Critic options that take the actor's value, so that ``model.<field>=...`` sets both."""
+    return {name: f"${{model.{name}}}" for name in fields}
+
+
+#: what a MATES critic takes from its actor (``model.adapter_init=plain`` changes both)
+MATES_CRITIC = follows_actor("adapter_init", "adapter_input_norm", "lr", "check_finite")
+
+
 @dataclass(frozen=True)
 class Method:
-    """``label``: the paper's name of the method (figures, Table I); ``algorithms``:
-    BenchMARL's names; ``algorithm``: the algorithm classes' prefix
-    (``<algorithm>_<ippo|isac>_config``); ``settings``: the settings nodes the algorithm
-    reads. The critic a method brings is named in its actor yaml (``conf/model/<name>.yaml``)."""
+    """``label``: the paper's name of the method (figures, Table I); ``actor``, ``critic``:
+    the registered models they are (``model=layers/<name>``), with the options
+    ``actor_options`` and ``critic_options`` set on them; ``algorithms``: BenchMARL's names;
+    ``algorithm``: the algorithm classes' prefix (``<algorithm>_<ippo|isac>_config``);
+    ``settings``: the settings nodes the algorithm reads. A method named ``layers/<model>``
+    is that model itself (its node brings its critic)."""
 
     label: str
+    actor: str = ""
+    critic: str = ""
+    actor_options: Mapping[str, Any] = field(default_factory=dict)
+    critic_options: Mapping[str, Any] = field(default_factory=dict)
     algorithms: Tuple[str, ...] = ("ippo", "isac")
     algorithm: str = "mates"
     settings: Tuple[str, ...] = ("solo",)
 
 
+FROM_SCRATCH = {"random_backbone": True}
+HIDE_NEIGHBOURS = {"mask_neighbours": True}
+
 METHODS: Dict[str, Method] = {
-    "mates": Method("MATES"),
-    "mates_nh": Method("MATES-NH"),
-    "solo": Method("Solo"),
-    "solo_visible": Method("Solo (N_i visible)"),
-    "finetune": Method("Full fine-tuning"),
-    "random": Method("Random policy"),
-    "adapter_only": Method("Adapter-only"),
-    "frozen_random": Method("Frozen random backbone"),
-    # Classic MARL on POGEMA: the Follower ResNet's encoder is shared by actor and critic
-    "layers/pogema_resnet": Method("Classic MARL", ("ippo",)),
-    "pegmarl": Method("PegMARL", algorithm="pegmarl", settings=("solo", "pegmarl")),
-    "r2bc": Method("R2BC", algorithm="r2bc", settings=("expert", "r2bc")),
+    # pi_solo(a | C_phi(o)): the frozen solo actor behind a trainable adapter; the critic
+    # V_solo(C_V(o)) (ISAC: Q_solo(C_Q(o, a))) has its own adapter and trains its value head
+    "mates": Method("MATES", "mates", "mates", critic_options={"train_head": True, **MATES_CRITIC}),
+    # MATES with the critic's value head frozen too
+    "mates_nh": Method("MATES-NH", "mates", "mates", critic_options={"train_head": False, **MATES_CRITIC}),
+    # the paper's Solo: the frozen solo networks, N_i shown as the single-agent counterpart shows it
+    "solo": Method("Solo", "frozen_backbone", "frozen_backbone", HIDE_NEIGHBOURS, HIDE_NEIGHBOURS),
+    # Solo reading the real N_i through the solo network's never-trained weights for it
+    "solo_visible": Method("Solo (N_i visible)", "frozen_backbone", "frozen_backbone"),
+    # the solo networks, all of them trained from the solo weights
+    "finetune": Method("Full fine-tuning", "finetune", "finetune", critic_options=follows_actor("lr")),
+    # uniform random actions (ablation); the critic never acts and nothing trains
+    "random": Method("Random policy", "random_policy", "frozen_backbone", critic_options=FROM_SCRATCH),
+    # the adapter's architecture alone, from scratch (ablation)
+    "adapter_only": Method("Adapter-only", "adapter_only", "adapter_only"),
+    # MATES on a frozen randomly initialised network, seeded by the experiment; no solo phase
+    "frozen_random": Method(
+        "Frozen random backbone", "mates", "mates", FROM_SCRATCH,
+        {"train_head": True, **FROM_SCRATCH, **MATES_CRITIC},
+    ),
+    # Classic MARL on POGEMA: the Follower ResNet, its encoder shared by actor and critic
+    "layers/pogema_resnet": Method("Classic MARL", algorithms=("ippo",)),
+    # the Classic MARL networks with PegMARL's shaped rewards
+    "pegmarl": Method(
+        "PegMARL", "finetune", "finetune", FROM_SCRATCH, {**FROM_SCRATCH, **follows_actor("lr")},
+        algorithm="pegmarl", settings=("solo", "pegmarl"),
+    ),
+    # a fresh Classic MARL actor cloned from the round-robin expert's labels; BenchMARL
+    # composes a critic, which is never built
+    "r2bc": Method(
+        "R2BC", "finetune", "finetune", FROM_SCRATCH, FROM_SCRATCH,
+        algorithm="r2bc", settings=("expert", "r2bc"),
+    ),
 }
 #: the model choice of Classic MARL on the VMAS tasks: BenchMARL's own, no entry above
 CLASSIC_VMAS = "layers/mlp"
@@ -62,6 +102,24 @@ def model_level_methods() -> Dict[str, Method]:
     """The methods that differ from Classic MARL in the model alone (the expert-guided
     baselines change training, and POGEMA's Classic network is Classic MARL)."""
     return {n: m for n, m in METHODS.items() if m.algorithm == "mates" and not n.startswith("layers/")}
+
+
+def actor_node(name: str, method: Method) -> dict:
+    """The ``model/<name>`` node: the actor's model, its options, its critic and experiment."""
+    return {
+        "defaults": [
+            f"layers/{method.actor}@_here_",
+            "_self_",
+            {"override /model@_global_.critic_model": f"critic_for/{name}"},
+            {"override /experiment@_global_.experiment": "mates"},
+        ],
+        **method.actor_options,
+    }
+
+
+def critic_node(method: Method) -> dict:
+    """The ``model/critic_for/<name>`` node: the critic's model and its options."""
+    return {"defaults": [f"/model/layers/{method.critic}@_here_", "_self_"], **method.critic_options}
 
 
 def variant_node(method: Method, algorithm: str) -> dict:
