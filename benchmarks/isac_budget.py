@@ -2,7 +2,7 @@
 phase MATES transfers) or Classic ISAC (a team) under named budgets, each judged by the
 paper's task metric on BenchMARL's evaluations during training (deterministic actions).
 
-    python benchmarks/isac_budget.py [--team 1] [--frames 240000] [--budgets issue alpha0.1]
+    python benchmarks/isac_budget.py [--team 1] [--frames 240000] [--budgets temperature1 alpha0.1]
         [--seeds 0 1] [--jobs 2] [--tag more]
 
 A budget is SAC updates per 6,000-frame batch, learning rate, SAC's initial temperature
@@ -24,7 +24,7 @@ from typing import Dict, List
 
 #: name -> (updates per batch, lr, alpha_init, fixed_alpha)
 BUDGETS = {
-    "issue": (200, 5e-4, 1.0, False),  # issue 11's measured budget (did not learn)
+    "temperature1": (200, 5e-4, 1.0, False),  # the mini budget with SAC's initial temperature 1 (did not learn)
     # BenchMARL's defaults; the 1,000-update budgets take about 5x as long per batch
     "benchmarl": (1000, 5e-5, 1.0, False),
     "updates1000": (1000, 5e-4, 1.0, False),
@@ -109,7 +109,7 @@ def main():
     parser.add_argument("--frames", type=int, default=240_000)
     parser.add_argument("--eval-every", type=int, default=24_000)
     parser.add_argument("--episodes", type=int, default=30)
-    parser.add_argument("--budgets", nargs="+", default=["issue", "alpha0.1", "alpha0.01"],
+    parser.add_argument("--budgets", nargs="+", default=["temperature1", "alpha0.1", "alpha0.01"],
                         choices=list(BUDGETS))
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--jobs", type=int, default=2)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The learning question's tries (issue 11): MATES (identity adapter) with one change each,
+# The learning tries: MATES (identity adapter) with one change each,
 # trained at the mini scale and evaluated at the team sizes as fig3.sh does, into Fig. 3's
 # table beside the methods it is compared with (run fig3.sh with the same --out and cache,
 # before or after; finished runs are reused):
