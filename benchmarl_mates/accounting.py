@@ -7,7 +7,7 @@ from typing import Dict
 
 from torch import nn
 
-from benchmarl_mates.models.roles import FROZEN, network_roles, NETWORK
+from benchmarl_mates.models.roles import FROZEN, loss_roles, NETWORK
 
 #: SAC's entropy temperature, trained in every variant whose actor trains.
 LOG_ALPHA = "log_alpha"
@@ -28,21 +28,9 @@ class ParameterCounts:
         return f"trainable {self.trainable:,} of {self.total:,} ({share:.1f}%): {parts}"
 
 
-def loss_parameter_roles(loss: nn.Module) -> Dict[str, str]:
-    """``{name in loss.named_parameters(): role}``. A loss keeps each network's parameters
-    as ``<network>_params`` (TorchRL's functional copies); their roles are those the
-    network's models declare."""
-    roles = {}
-    for name, _ in loss.named_children():
-        network = getattr(loss, name[: -len("_params")], None) if name.endswith("_params") else None
-        if isinstance(network, nn.Module):
-            roles.update({f"{name}.{key}": role for key, role in network_roles(network).items()})
-    return roles
-
-
 def count_parameters(loss: nn.Module) -> ParameterCounts:
     """Counts each distinct parameter of ``loss`` (a loss module or a model) once, by role."""
-    roles = loss_parameter_roles(loss)
+    roles = loss_roles(loss)
     parts: Dict[str, int] = {}
     trainable = 0
     for name, param in loss.named_parameters():

@@ -54,9 +54,23 @@ def solo_tensors(checkpoint, network):
 
 def roles(loss):
     """``{loss parameter name: role}`` as the models declare them."""
-    from benchmarl_mates.accounting import loss_parameter_roles
+    from benchmarl_mates.models.roles import loss_roles
 
-    return loss_parameter_roles(loss)
+    return loss_roles(loss)
+
+
+def assert_roles_applied(loss):
+    """Every loss parameter (but SAC's temperature) has a declared role, and is trainable
+    exactly when that role is not frozen; returns the roles."""
+    from benchmarl_mates.models.roles import FROZEN
+
+    declared = roles(loss)
+    for name, param in loss.named_parameters():
+        if name.rsplit(".", 1)[-1] == "log_alpha":
+            continue
+        assert name in declared, f"{name} has no role"
+        assert param.requires_grad == (declared[name] != FROZEN), f"{name}: {declared[name]}, requires_grad={param.requires_grad}"
+    return declared
 
 
 def solo_run(tmp_path, task="vmas/navigation", algorithm="ippo", cache=None, select="last", **task_changes):
@@ -72,7 +86,8 @@ def solo_run(tmp_path, task="vmas/navigation", algorithm="ippo", cache=None, sel
     from omegaconf import OmegaConf
 
     from benchmarl_mates.compose import compose_config
-    from benchmarl_mates.prerequisites.solo import solo_phase, RunSettings
+    from benchmarl_mates.prerequisites.settings import RunSettings
+    from benchmarl_mates.prerequisites.solo import solo_phase
     from benchmarl_mates.tasks.registry import profile_of
 
     cfg = compose_config([f"algorithm={algorithm}", "model=mates", f"task={task}", "experiment=ci"])

@@ -13,6 +13,26 @@ def test_solo_checkpoint_of_another_observation_size(tmp_path):
         experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.checkpoint={checkpoint}"))
 
 
+def test_a_checkpoint_set_on_the_model_is_checked_as_the_solo_checkpoint_is(tmp_path):
+    # model.checkpoint= is a second door to the solo weights: it gets the same checks
+    checkpoint = solo_run(tmp_path, cache=tmp_path / "other", n_lidar_rays=8).checkpoint()
+    with pytest.raises(CheckpointError, match=r"another task_config \(n_lidar_rays: 8 there, None here\)"):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"model.checkpoint={checkpoint}"))
+
+
+def test_an_isac_run_refuses_a_solo_critic_that_is_not_stacked_q_networks(tmp_path):
+    import shutil
+
+    ippo = solo_run(tmp_path).checkpoint()
+    bare = tmp_path / "mine" / "checkpoint.pt"  # no run.json: checked by what it holds
+    bare.parent.mkdir()
+    shutil.copy(ippo, bare)
+    overrides = ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.checkpoint={bare}")
+    overrides[0] = "algorithm=isac"
+    with pytest.raises(CheckpointError, match=r"solo critic in .* is not SAC's 2 stacked Q-networks .* algorithm=isac"):
+        experiment_from_overrides(overrides)
+
+
 def test_missing_solo_checkpoint(tmp_path):
     with pytest.raises(CheckpointError, match="not found.*solo.checkpoint"):
         experiment_from_overrides(
@@ -259,9 +279,9 @@ def test_a_run_waits_for_another_live_process_training_the_same_key(tmp_path, ca
     import threading
     import time
 
-    from benchmarl_mates.prerequisites import run as prerequisite_run
+    from benchmarl_mates.prerequisites import cache
 
-    monkeypatch.setattr(prerequisite_run, "WAIT_POLL_S", 0.2)
+    monkeypatch.setattr(cache, "WAIT_POLL_S", 0.2)
     run = solo_run(tmp_path, cache=tmp_path / "cache")
     other = subprocess.Popen(["sleep", "2"])
     threading.Thread(target=other.wait).start()  # reaps it when it ends (a zombie counts as alive)
@@ -297,10 +317,10 @@ def test_a_solo_checkpoint_is_not_an_r2bc_expert(tmp_path, untouched):
 def test_a_cache_without_room_stops_before_the_solo_phase_trains(tmp_path, monkeypatch):
     import collections
 
-    from benchmarl_mates.prerequisites import run
+    from benchmarl_mates.prerequisites import cache as prerequisite_cache
 
     usage = collections.namedtuple("usage", "total used free")
-    monkeypatch.setattr(run.shutil, "disk_usage", lambda path: usage(2**30, 2**30, 2**10))
+    monkeypatch.setattr(prerequisite_cache.shutil, "disk_usage", lambda path: usage(2**30, 2**30, 2**10))
     cache = tmp_path / "full_cache"
     with pytest.raises(OSError, match=r"The solo cache .*full_cache has 0 MiB free, but the solo run's checkpoint needs about \d+ MiB: .*BENCHMARL_MATES_CACHE"):
         experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.cache_dir={cache}"))

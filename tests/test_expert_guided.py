@@ -131,7 +131,7 @@ def test_an_expert_of_another_task_is_refused(tmp_path):
 
 
 def test_a_missing_expert_checkpoint_is_refused(tmp_path):
-    with pytest.raises(CheckpointError, match="Expert checkpoint not found.*expert.checkpoint unset"):
+    with pytest.raises(CheckpointError, match="Checkpoint not found.*expert.checkpoint unset.*Classic MARL trained on the multi-agent task"):
         _build(tmp_path, "r2bc", "ippo", "vmas/navigation", f"expert.checkpoint={tmp_path}/none.pt")
 
 

@@ -4,8 +4,8 @@ import pytest
 import torch
 
 from benchmarl_mates.compose import experiment_from_overrides
-from benchmarl_mates.models.roles import ADAPTER, FROZEN, VALUE_HEAD
-from conftest import ci_overrides, roles, solo_tensors
+from benchmarl_mates.models.roles import ADAPTER, VALUE_HEAD
+from conftest import assert_roles_applied, ci_overrides, roles, solo_tensors
 
 
 def _solo_name(param_name):
@@ -89,9 +89,8 @@ def test_every_adapter_tensor_changed(trained):
 def test_roles_say_what_trains(trained):
     _, experiment, _ = trained
     loss = experiment.losses["agents"]
-    declared = roles(loss)
+    declared = assert_roles_applied(loss)
     for name, param in loss.named_parameters():
-        assert param.requires_grad == (declared[name] != FROZEN), name
         assert (".adapter." in name) == (declared[name] == ADAPTER), name
         if not param.requires_grad:
             assert ".backbone." in name, name

@@ -9,8 +9,8 @@ from benchmarl_mates.accounting import experiment_parameter_counts
 from benchmarl_mates.algorithms.common import MatesAlgorithm
 from benchmarl_mates.compose import experiment_from_overrides
 from benchmarl_mates.methods import model_level_methods
-from benchmarl_mates.models.roles import FROZEN, SoloBackedConfig
-from conftest import roles, solo_run, solo_tensors
+from benchmarl_mates.models.roles import SoloBackedConfig
+from conftest import assert_roles_applied, solo_run, solo_tensors
 
 POGEMA_SMALL = ["task.num_agents=4", "task.size=12", "task.episode_length=20"]
 CELLS = {
@@ -72,7 +72,7 @@ def test_method_cell_trains_what_it_should(tmp_path, classic_counts, method, alg
     experiment = _build(tmp_path, method, algorithm, task)
     printed = capsys.readouterr().out
     loss = experiment.losses["agents"]
-    declared = roles(loss)
+    declared = assert_roles_applied(loss) if method != "classic" else {}  # BenchMARL's models declare none
     counts = experiment_parameter_counts(experiment)["agents"]
     ours = isinstance(experiment.algorithm, MatesAlgorithm)  # not BenchMARL's own IPPO/ISAC
     assert ours == (method != "classic" or task.startswith("pogema"))
@@ -97,11 +97,11 @@ def test_method_cell_trains_what_it_should(tmp_path, classic_counts, method, alg
 
     before = {n: p.detach().clone() for n, p in loss.named_parameters()}
     experiment.run()
+    if method != "classic":
+        assert assert_roles_applied(loss) == declared
     params = dict(loss.named_parameters())
     for name, param in params.items():
         log_alpha = name.rsplit(".", 1)[-1] == "log_alpha"
-        if method != "classic" and not log_alpha:  # BenchMARL's models declare no roles
-            assert param.requires_grad == (declared[name] != FROZEN), name
         if param.requires_grad and not log_alpha:
             assert not torch.equal(param, before[name]), f"{name} did not train"
         elif not param.requires_grad:

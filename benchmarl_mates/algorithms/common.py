@@ -9,26 +9,27 @@ the cache). The random state is restored afterwards, so the models are initialis
 same whether the solo phase trained or came from the cache. The task's metric callbacks
 are attached (``benchmarl.run`` passes none).
 
+Frozen: once each loss is built, ``apply_roles`` sets every parameter's ``requires_grad``
+from the role its model declares (``models/roles.py``), ISAC's expanded Q-slots included.
 Optimizers: BenchMARL hands every loss parameter to Adam, frozen ones included; these
 algorithms hand over only those with ``requires_grad``, at the model config's ``lr``.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
-import random
-from contextlib import contextmanager
 from pathlib import Path
 from typing import Dict, Iterable, List, Optional, Tuple
 
-import numpy as np
 import torch
 
 from benchmarl_mates.accounting import report_parameters
 from benchmarl_mates.atomic_write import write_text_atomically
-from benchmarl_mates.models.roles import SoloBackedConfig
+from benchmarl_mates.models.roles import apply_roles, loss_roles, SoloBackedConfig
 from benchmarl_mates.option_checks import check_experiment, settings_from
 from benchmarl_mates.prerequisites.run import algorithm_fields, spec_shapes
-from benchmarl_mates.prerequisites.solo import check_solo_checkpoint, solo_phase, RunSettings
+from benchmarl_mates.prerequisites.settings import preserved_random_state, resolve_checkpoint, RunSettings
+from benchmarl_mates.prerequisites.solo import solo_phase
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import PROFILES, profile_of
 from benchmarl_mates.tasks.solo_view import read_solo_view
@@ -36,21 +37,6 @@ from benchmarl_mates.tasks.solo_view import read_solo_view
 
 #: in each experiment folder: the prerequisite checkpoints (solo, expert) the run used
 PREREQUISITES_FILE = "prerequisites.json"
-
-
-@contextmanager
-def preserved_random_state():
-    """Restores Python's, NumPy's and torch's random state on exit."""
-    states = random.getstate(), np.random.get_state(), torch.random.get_rng_state()
-    cuda = torch.cuda.get_rng_state_all() if torch.cuda.is_available() else None
-    try:
-        yield
-    finally:
-        random.setstate(states[0])
-        np.random.set_state(states[1])
-        torch.random.set_rng_state(states[2])
-        if cuda is not None:
-            torch.cuda.set_rng_state_all(cuda)
 
 
 def model_lr(model_config) -> Optional[float]:
@@ -118,13 +104,18 @@ class MatesAlgorithm:
             view = self.solo_view(task)
             for config in viewing:
                 config.solo_view = view
-        loading = [c for c in backed if c.needs_solo_checkpoint() and c.checkpoint is None]
+        loading = [c for c in backed if c.needs_solo_checkpoint()]
         if loading:
             narrower = all(c.widens_solo_inputs() for c in loading)
-            checkpoint = self.solo_checkpoint(task, narrower_observation=narrower)
-            for config in loading:
-                config.checkpoint = checkpoint
-            self.record_prerequisite("solo", checkpoint)
+            # a checkpoint set on a model config (model.checkpoint=...) is checked like solo.checkpoint
+            for given in sorted({c.checkpoint for c in loading if c.checkpoint is not None}):
+                self.solo_checkpoint(task, narrower, given=given)
+            unset = [c for c in loading if c.checkpoint is None]
+            if unset:
+                checkpoint = self.solo_checkpoint(task, narrower)
+                for config in unset:
+                    config.checkpoint = checkpoint
+                self.record_prerequisite("solo", checkpoint)
 
     def solo_view(self, task: str) -> Dict:
         """Where N_i is in the observation and what the task's single-agent counterpart
@@ -143,23 +134,26 @@ class MatesAlgorithm:
         path = Path(self.experiment.folder_name) / PREREQUISITES_FILE
         write_text_atomically(path, json.dumps(self.prerequisites, indent=1))
 
-    def solo_checkpoint(self, task: str, narrower_observation: bool = False) -> str:
-        """``solo.checkpoint`` if given, else the solo phase's (trained now or reused),
-        checked against this run (``prerequisites.solo.check_solo_checkpoint``)."""
-        checkpoint = self.solo.checkpoint or None  # solo.checkpoint= (empty) means: train
-        phase = self._solo_phase(task) if checkpoint is None or task in PROFILES else None
-        if checkpoint is None:
-            with preserved_random_state():
-                checkpoint = str(phase.checkpoint())
-        check_solo_checkpoint(
-            checkpoint,
+    def solo_checkpoint(self, task: str, narrower_observation: bool = False, given: Optional[str] = None) -> str:
+        """``given``, else ``solo.checkpoint`` if set, else the solo phase's (trained now or
+        reused), checked against this run (``prerequisites.settings.resolve_checkpoint``)."""
+        settings = self.solo if given is None else dataclasses.replace(self.solo, checkpoint=given)
+        phase = self._solo_phase(task) if not settings.checkpoint or task in PROFILES else None
+        return resolve_checkpoint(
+            "solo",
+            settings,
             phase,
             groups=list(self.group_map),
             observation=spec_shapes(self.observation_spec),
             action=spec_shapes(self.action_spec),
             narrower_observation=narrower_observation,
+            **self.solo_checks(),
         )
-        return checkpoint
+
+    def solo_checks(self) -> Dict:
+        """What this algorithm's solo checkpoint must hold beyond its record and shapes
+        (arguments of ``check_prerequisite_checkpoint``)."""
+        return {}
 
     def solo_networks(self, task: str) -> Tuple[Dict, Dict]:
         """The solo actor's and critic's model config dicts: the models' backbones, or the
@@ -197,6 +191,11 @@ class MatesAlgorithm:
             if type(callback) not in present:
                 callback.experiment = self.experiment
                 self.experiment.callbacks = [*self.experiment.callbacks, callback]
+
+    def _get_loss(self, group: str, policy_for_loss, continuous: bool):
+        loss, use_target = super()._get_loss(group, policy_for_loss, continuous)
+        apply_roles(loss, loss_roles(loss))
+        return loss, use_target
 
     def _get_parameters(self, group: str, loss) -> Dict[str, Iterable]:
         parameters = super()._get_parameters(group, loss)

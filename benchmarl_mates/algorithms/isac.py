@@ -11,7 +11,8 @@ there after the loss is built, for every model that declares a solo network
 
 - solo network: solo Q-network ``i`` into slot ``i`` (the frozen random backbone keeps
   the loss's random slots);
-- trainable flags: from the model's roles (frozen stays frozen in every slot);
+- trainable flags: from the model's roles, by ``apply_roles`` on the whole loss
+  (``MatesAlgorithm._get_loss``; frozen stays frozen in every slot);
 - adapter: a fresh, independently initialised joint (observation, action) adapter per
   slot (``new_adapter()``);
 - target Q-networks: copies of the online ones.
@@ -38,8 +39,7 @@ from benchmarl.algorithms import Isac, IsacConfig
 from benchmarl.algorithms.common import Algorithm
 
 from benchmarl_mates.algorithms.common import MatesAlgorithm
-from benchmarl_mates.checkpoints import CheckpointError, network_state
-from benchmarl_mates.models.roles import FROZEN, role_models, SoloBackedConfig
+from benchmarl_mates.models.roles import role_models, SoloBackedConfig
 from benchmarl_mates.option_checks import check_option
 
 
@@ -87,7 +87,6 @@ class MatesIsac(MatesAlgorithm, Isac):
             for inner, solo in model.solo_networks():
                 if solo.checkpoint is None:
                     continue
-                self._check_slots(solo.checkpoint, group, n_slots)
                 names = [name for name, _ in solo.model.named_parameters()]
                 for slot in range(n_slots):
                     params = [(n, online[f"{prefix}{inner}model.{n}"][slot]) for n in names]
@@ -96,23 +95,12 @@ class MatesIsac(MatesAlgorithm, Isac):
             for slot in range(n_slots if new_adapter is not None else 0):
                 for name, value in new_adapter().named_parameters():
                     online[f"{prefix}adapter.{name}"][slot].copy_(value)
-            for name, role in model.parameter_roles().items():
-                online[f"{prefix}{name}"].requires_grad_(role != FROZEN)
         target = loss.target_qvalue_network_params.flatten_keys(".")
         for key, param in online.items():
             target[key].copy_(param)
 
-    @staticmethod
-    def _check_slots(checkpoint: str, group: str, n_slots: int) -> None:
-        solo = network_state(checkpoint, group, "critic")
-        held = {tuple(v.shape[:1]) for v in solo.values()}
-        if held != {(n_slots,)} or any(v.dim() < 2 for v in solo.values()):
-            raise CheckpointError(
-                f"The solo critic in {checkpoint} is not SAC's {n_slots} stacked Q-networks "
-                f"(its tensors have shapes {sorted({tuple(v.shape) for v in solo.values()})}): "
-                "it was trained with another algorithm. Train the solo phase with "
-                "algorithm=isac (leave solo.checkpoint unset) or pass an ISAC solo checkpoint."
-            )
+    def solo_checks(self) -> Dict:
+        return {"q_networks": self.num_qvalue_nets}
 
 
 @dataclass

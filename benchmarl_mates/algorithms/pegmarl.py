@@ -168,20 +168,11 @@ class PegMarl:
 
     def _demonstrations(self) -> Demonstrations:
         task = task_name(self.experiment.task)
-        checkpoint = self.solo_checkpoint(task)
-        actor, critic = self.solo_networks(task)
         return Demonstrations(
-            checkpoint=checkpoint,
-            task_name=task,
-            task_config=profile_of(task).counterpart(dict(self.experiment.task.config)),
-            algorithm_config=self.plain_algorithm_config(),
-            actor=actor,
-            critic=critic,
-            experiment_config=self.experiment.config,
-            seed=self.experiment.seed,
+            solo=self._solo_phase(task),
+            checkpoint=self.solo_checkpoint(task),
             transitions=self.settings.demonstrations,
             deterministic=self.settings.deterministic_demonstrations,
-            cache_dir=self.solo.cache_path(),
         )
 
     def _observed_features(self, group: str) -> torch.Tensor:

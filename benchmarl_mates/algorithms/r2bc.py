@@ -32,7 +32,6 @@ and the dataset's size in labels; ``train/<group>/label_age`` per update.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any, Dict, Iterable, Tuple, Type
 
 import torch
@@ -45,15 +44,16 @@ from torchrl.objectives import LossModule
 
 from benchmarl.algorithms.common import Algorithm
 
-from benchmarl_mates.algorithms.common import model_lr, preserved_random_state, trainable_param_groups
+from benchmarl_mates.algorithms.common import model_lr, trainable_param_groups
 from benchmarl_mates.algorithms.ippo import MatesIppo, MatesIppoConfig
 from benchmarl_mates.algorithms.isac import MatesIsac, MatesIsacConfig
 from benchmarl_mates.accounting import report_parameters
-from benchmarl_mates.checkpoints import CheckpointError, copy_tensors, network_state
+from benchmarl_mates.checkpoints import copy_tensors, network_state
+from benchmarl_mates.models.roles import apply_roles, FROZEN
 from benchmarl_mates.models.solo_network import model_config_from_dict
 from benchmarl_mates.option_checks import check_options, settings_from
 from benchmarl_mates.prerequisites.run import PrerequisiteRun, spec_shapes
-from benchmarl_mates.prerequisites.solo import check_solo_checkpoint, RunSettings, with_overrides
+from benchmarl_mates.prerequisites.settings import configured_run, resolve_checkpoint, RunSettings
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import profile_of
 
@@ -161,42 +161,27 @@ class R2bc:
         self.expert_counts: Dict[str, torch.Tensor] = {}
 
     def _expert_run(self, task: str) -> PrerequisiteRun:
-        settings = self.expert_settings
         network = profile_of(task).solo_network()
-        return PrerequisiteRun(
-            kind="expert",
+        return configured_run(
+            "expert",
+            self.expert_settings,
             task_name=task,
             task_config=dict(self.experiment.task.config),
-            algorithm_config=with_overrides(self.plain_algorithm_config(), settings.algorithm, "expert.algorithm"),
+            algorithm_config=self.plain_algorithm_config(),
             actor=network,
             critic=network,
-            experiment_config=with_overrides(self.experiment.config, settings.experiment, "expert.experiment"),
+            experiment_config=self.experiment.config,
             seed=self.experiment.seed,
-            cache_dir=settings.cache_path(),
-            retrain=settings.retrain,
-            select=settings.select,
         )
 
     def _expert_checkpoint(self) -> str:
         task = task_name(self.experiment.task)
-        run = self._expert_run(task)
-        checkpoint = self.expert_settings.checkpoint or None
-        if checkpoint is not None and not Path(checkpoint).expanduser().is_file():
-            raise CheckpointError(
-                f"Expert checkpoint not found: {checkpoint}. Leave expert.checkpoint unset to "
-                "train (or reuse) the Classic MARL expert, or point it at a BenchMARL "
-                "checkpoints/checkpoint_<frames>.pt of Classic MARL on this task and algorithm."
-            )
-        if checkpoint is None:
-            with preserved_random_state():
-                checkpoint = str(run.checkpoint())
         (group,) = self.group_map
-        check_solo_checkpoint(
-            checkpoint, run, groups=[group], observation=spec_shapes(self.observation_spec),
-            action=spec_shapes(self.action_spec), agents=len(self.group_map[group]), kind="expert",
-            team_key=profile_of(task).team_key,
+        return resolve_checkpoint(
+            "expert", self.expert_settings, self._expert_run(task), groups=[group],
+            observation=spec_shapes(self.observation_spec), action=spec_shapes(self.action_spec),
+            agents=len(self.group_map[group]), team_key=profile_of(task).team_key,
         )
-        return checkpoint
 
     def expert_policy(self, group: str) -> TensorDictModule:
         """The frozen expert actor of ``group`` (built once, from the expert checkpoint)."""
@@ -208,7 +193,8 @@ class R2bc:
                 network_state(self.expert_checkpoint, group, "actor"),
                 where=f"the expert actor in {self.expert_checkpoint}",
             )
-            self.expert_policies[group] = expert.requires_grad_(False)
+            apply_roles(expert, dict.fromkeys(dict(expert.named_parameters()), FROZEN))
+            self.expert_policies[group] = expert
         return self.expert_policies[group]
 
     def _get_loss(self, group: str, policy_for_loss: TensorDictModule, continuous: bool) -> Tuple[LossModule, bool]:

@@ -2,13 +2,13 @@
 
 A model class of this package implements ``parameter_roles()`` (``{parameter name inside
 the model: role}``); accounting, the tests and ISAC's Q-slot transfer ask it instead of
-matching names. A model that carries a solo network also lists it in
+matching names, and :func:`apply_roles` is the one step that freezes by them. A model that carries a solo network also lists it in
 ``solo_networks()`` (``[(name prefix inside the model, SoloNetwork)]``).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, MISSING
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, List, Mapping, Optional, Tuple
 
 from torch import nn
 
@@ -99,3 +99,25 @@ def network_roles(module: nn.Module) -> Dict[str, str]:
         for path, model in role_models(module)
         for name, role in model.parameter_roles().items()
     }
+
+
+def loss_roles(loss: nn.Module) -> Dict[str, str]:
+    """``{name in loss.named_parameters(): role}``. A loss keeps each network's parameters
+    as ``<network>_params`` (TorchRL's functional copies, ISAC's expanded Q-slots included);
+    their roles are those the network's models declare."""
+    roles = {}
+    for name, _ in loss.named_children():
+        network = getattr(loss, name[: -len("_params")], None) if name.endswith("_params") else None
+        if isinstance(network, nn.Module):
+            roles.update({f"{name}.{key}": role for key, role in network_roles(network).items()})
+    return roles
+
+
+def apply_roles(module: nn.Module, roles: Mapping[str, str]) -> None:
+    """The one freezing step: ``requires_grad`` of each parameter of ``module`` named in
+    ``roles`` (``{name in module.named_parameters(): role}``) is False for FROZEN, True for
+    every other role. Parameters without a role (BenchMARL's own models) keep theirs; one
+    shared between networks (POGEMA's encoder) is set under each of its names."""
+    params = dict(nn.Module.named_parameters(module, remove_duplicate=False))
+    for name, role in roles.items():
+        params[name].requires_grad_(role != FROZEN)

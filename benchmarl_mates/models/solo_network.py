@@ -19,7 +19,7 @@ from benchmarl.models import model_config_registry
 from benchmarl.models.common import Model, ModelConfig, parse_model_config
 
 from benchmarl_mates.checkpoints import CheckpointError, copy_tensors, critic_kind, network_state
-from benchmarl_mates.models.roles import FINETUNED, FROZEN, NETWORK, RoleModel, SoloBackedConfig, VALUE_HEAD
+from benchmarl_mates.models.roles import apply_roles, FINETUNED, FROZEN, NETWORK, RoleModel, SoloBackedConfig, VALUE_HEAD
 from benchmarl_mates.models.solo_view import solo_view_for
 from benchmarl_mates.option_checks import check_options
 
@@ -182,8 +182,7 @@ class FrozenBackbone(SoloNetwork):
     def __init__(self, train_head: bool, mask_neighbours: bool = False, **kwargs):
         super().__init__(**kwargs)
         self.head = head_parameter_names(self.model) if train_head else []
-        for name, param in self.model.named_parameters():
-            param.requires_grad_(name in self.head)
+        apply_roles(self, self.parameter_roles())  # frozen also under BenchMARL's own algorithms
 
     def parameter_roles(self) -> Dict[str, str]:
         return {

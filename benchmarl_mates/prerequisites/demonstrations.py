@@ -19,12 +19,12 @@ from typing import Any, Dict
 import torch
 from torchrl.envs.utils import ExplorationType, set_exploration_type
 
-from benchmarl.algorithms.common import AlgorithmConfig
 from benchmarl.environments import task_config_registry
-from benchmarl.experiment import Experiment, ExperimentConfig
+from benchmarl.experiment import Experiment
 
 from benchmarl_mates.atomic_write import save_atomically
 from benchmarl_mates.models.solo_network import FrozenBackboneConfig
+from benchmarl_mates.prerequisites.run import PrerequisiteRun
 
 KEYS = ("observation", "action", "next_observation")
 
@@ -34,43 +34,32 @@ class Demonstrations:
     """Where and how to roll out the solo expert.
 
     Args:
-        checkpoint: the solo experiment's checkpoint.
-        task_name: the multi-agent task ("env/task"); ``task_config`` its counterpart's config.
-        algorithm_config: the solo phase's algorithm (builds the expert's policy).
-        actor, critic: the solo networks' model config dicts.
-        experiment_config: settings the rollout's throwaway experiment is built with.
-        seed: the seed of the rollout's environments.
+        solo: the solo phase (task, counterpart config, algorithm, networks, experiment
+            settings, seed, cache) whose policy is the expert.
+        checkpoint: the solo checkpoint (the phase's, or ``solo.checkpoint``).
         transitions: how many (o, a, o') to keep.
         deterministic: the expert's deterministic actions (else sampled).
-        cache_dir: where demonstrations are cached.
     """
 
+    solo: PrerequisiteRun
     checkpoint: str
-    task_name: str
-    task_config: Dict[str, Any]
-    algorithm_config: AlgorithmConfig
-    actor: Dict[str, Any]
-    critic: Dict[str, Any]
-    experiment_config: ExperimentConfig
-    seed: int
     transitions: int
     deterministic: bool
-    cache_dir: Path
 
     @property
     def path(self) -> Path:
         stat = Path(self.checkpoint).stat()
         fields = {
             "checkpoint": [str(Path(self.checkpoint).resolve()), stat.st_size, stat.st_mtime_ns],
-            "task": self.task_name,
-            "task_config": self.task_config,
+            "task": self.solo.task_name,
+            "task_config": self.solo.task_config,
             "transitions": self.transitions,
-            "seed": self.seed,
+            "seed": self.solo.seed,
             "deterministic": self.deterministic,
         }
         digest = hashlib.sha256(json.dumps(fields, sort_keys=True, default=str).encode()).hexdigest()
-        name = self.task_name.replace("/", "-")
-        return self.cache_dir / "demonstrations" / f"{name}_{self.transitions}_{digest[:12]}.pt"
+        name = self.solo.task_name.replace("/", "-")
+        return self.solo.cache_dir / "demonstrations" / f"{name}_{self.transitions}_{digest[:12]}.pt"
 
     def load(self) -> Dict[str, torch.Tensor]:
         """``{observation, action, next_observation}``, each ``(transitions, *per-agent shape)``."""
@@ -91,16 +80,17 @@ class Demonstrations:
 
     @torch.no_grad()
     def _roll_out(self) -> Dict[str, torch.Tensor]:
-        task = task_config_registry[self.task_name].get_task(self.task_config)
+        solo = self.solo
+        task = task_config_registry[solo.task_name].get_task(solo.task_config)
         with tempfile.TemporaryDirectory() as folder:
             expert = Experiment(
                 task=task,
-                algorithm_config=self.algorithm_config,
-                model_config=_frozen(self.actor, self.checkpoint),
-                critic_model_config=_frozen(self.critic, self.checkpoint),
-                seed=self.seed,
+                algorithm_config=solo.algorithm_config,
+                model_config=_frozen(solo.actor, self.checkpoint),
+                critic_model_config=_frozen(solo.critic, self.checkpoint),
+                seed=solo.seed,
                 config=dataclasses.replace(
-                    self.experiment_config, save_folder=folder, loggers=[], restore_file=None,
+                    solo.experiment_config, save_folder=folder, loggers=[], restore_file=None,
                     checkpoint_at_end=False, checkpoint_interval=0,
                 ),
             )
@@ -109,7 +99,7 @@ class Demonstrations:
             env = task.get_env_fun(
                 num_envs=math.ceil(self.transitions / steps),
                 continuous_actions=expert.continuous_actions,
-                seed=self.seed,
+                seed=solo.seed,
                 device=expert.config.sampling_device,
             )()
             mode = ExplorationType.DETERMINISTIC if self.deterministic else ExplorationType.RANDOM
@@ -117,7 +107,7 @@ class Demonstrations:
                 rollout = env.rollout(steps, expert.policy, break_when_any_done=False)
             env.close()
         if rollout[group, "observation"].shape[2] != 1:
-            raise ValueError(f"the single-agent counterpart of {self.task_name} has several agents")
+            raise ValueError(f"the single-agent counterpart of {solo.task_name} has several agents")
         tensors = {
             "observation": rollout[group, "observation"],
             "action": rollout[group, "action"],

@@ -5,26 +5,19 @@ A run is cached under a key made of everything that determines its weights (kind
 and task config, algorithm, actor and critic model configs, seed, training settings incl.
 frames). Its folder holds the BenchMARL run and ``run.json``, the record of what it was
 trained on: the checkpoint's path, the key fields, the per-agent observation and action
-shapes, the frames and the package version. Writes are atomic (a scratch folder, renamed when
-complete); scratch folders of runs whose process is gone are removed on the next run; a
-run that finds another live process training the same key (parallel jobs of a sweep) waits
-for it and reuses its result; a corrupt entry is reported with its path and trained again.
+shapes, the frames and the package version. The folder is a :class:`CacheEntry`
+(``cache.py``: atomic, waits for another process training the same run); a corrupt entry
+is reported with its path and trained again.
 """
 from __future__ import annotations
 
 import dataclasses
 import hashlib
-import io
 import json
-import os
 import shutil
-import socket
-import time
 from importlib.metadata import version
 from pathlib import Path
 from typing import Any, Dict, List, Optional
-
-import torch
 
 from benchmarl.algorithms import algorithm_config_registry
 from benchmarl.algorithms.common import AlgorithmConfig
@@ -33,6 +26,7 @@ from benchmarl.experiment import Experiment, ExperimentConfig
 
 from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
 from benchmarl_mates.models.solo_network import model_config_from_dict
+from benchmarl_mates.prerequisites.cache import CacheEntry, default_cache_dir, saved_bytes
 from benchmarl_mates.prerequisites.selection import BestEvaluationCheckpoint, check_selection
 
 #: Experiment fields that change where and how a run is logged, not its weights.
@@ -44,12 +38,6 @@ _NOT_IN_KEY = {
     "evaluation_deterministic_actions", "evaluation_static",
 }
 MANIFEST = "run.json"
-CACHE_VARIABLE = "BENCHMARL_MATES_CACHE"
-
-
-def default_cache_dir() -> Path:
-    """``$BENCHMARL_MATES_CACHE`` or ``~/.cache/benchmarl_mates``."""
-    return Path(os.environ.get(CACHE_VARIABLE, "~/.cache/benchmarl_mates")).expanduser()
 
 
 def algorithm_name(config: AlgorithmConfig) -> str:
@@ -80,25 +68,6 @@ def _plain(value: Any) -> Any:
     return value
 
 
-class _ByteCounter(io.RawIOBase):
-    def __init__(self):
-        self.count = 0
-
-    def writable(self) -> bool:
-        return True
-
-    def write(self, data) -> int:
-        self.count += len(data)
-        return len(data)
-
-
-def _saved_bytes(state) -> int:
-    """How many bytes ``torch.save(state)`` writes (counted, not kept)."""
-    counter = _ByteCounter()
-    torch.save(state, counter)
-    return counter.count
-
-
 def spec_shapes(spec) -> Dict[str, List[int]]:
     """Per-agent shapes of a grouped spec's leaves, e.g. ``{"agents/observation": [18]}``."""
     return {"/".join(key): list(leaf.shape[1:]) for key, leaf in spec.items(True, True)}
@@ -114,39 +83,6 @@ def find_record(checkpoint: str | Path) -> Optional[Dict[str, Any]]:
             except ValueError:
                 return None
     return None
-
-
-def _process_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
-#: a scratch folder of another host counts as alive while something in it changed this recently
-REMOTE_SILENCE_S = 600
-#: how often a run waiting for another process's identical run looks again
-WAIT_POLL_S = 10
-
-
-def _scratch_owner() -> str:
-    """This process's scratch suffix: ``<host>_<pid>`` (hosts share a cache on a cluster)."""
-    return f"{socket.gethostname().replace('_', '-')}_{os.getpid()}"
-
-
-def _scratch_alive(scratch: Path) -> bool:
-    """Whether the process that owns ``scratch`` (``<key>.tmp<host>_<pid>``) still runs."""
-    owner = scratch.name.rsplit(".tmp", 1)[1]
-    host, _, pid = owner.rpartition("_")
-    if not pid.isdigit():
-        return False
-    if host in ("", socket.gethostname().replace("_", "-")):
-        return _process_alive(int(pid))
-    newest = max((p.stat().st_mtime for p in scratch.rglob("*")), default=scratch.stat().st_mtime)
-    return time.time() - newest < REMOTE_SILENCE_S
 
 
 @dataclasses.dataclass
@@ -214,7 +150,7 @@ class PrerequisiteRun:
             "experiment": experiment,
             "seed": self.seed,
         }
-        if self.select != "last":  # absent for last: the keys of runs cached before select existed
+        if self.select != "last":  # last adds nothing: such a key is the plain run's
             config = self.experiment_config
             fields["select"] = {
                 "select": self.select,
@@ -233,6 +169,10 @@ class PrerequisiteRun:
     @property
     def folder(self) -> Path:
         return self.cache_dir / self.kind / self.key()
+
+    @property
+    def entry(self) -> CacheEntry:
+        return CacheEntry(self.folder, self.kind, self.cache_dir)
 
     def cached_checkpoint(self) -> Optional[Path]:
         """The cached checkpoint, or ``None`` (not cached, or a corrupt entry: reported)."""
@@ -264,71 +204,29 @@ class PrerequisiteRun:
         """The run's checkpoint: reused from the cache (after waiting for another process
         that is training it), else trained now (and cached)."""
         if not self.retrain:
-            self._wait_for_others()
+            self.entry.wait_for_others()
             cached = self.cached_checkpoint()
             if cached is not None:
                 print(f"[benchmarl-mates] {self.kind} phase reused: {cached}", flush=True)
                 return cached
         return self.run()
 
-    def _others_training(self) -> List[Path]:
-        own = f"{self.folder.name}.tmp{_scratch_owner()}"
-        return [
-            p for p in self.folder.parent.glob(f"{self.folder.name}.tmp*")
-            if p.name != own and _scratch_alive(p)
-        ]
-
-    def _wait_for_others(self) -> None:
-        others = self._others_training() if self.folder.parent.is_dir() else []
-        if others:
-            print(
-                f"[benchmarl-mates] {self.kind} phase: waiting for {others[0].name} (another "
-                "process training the same run) to finish",
-                flush=True,
-            )
-        while others:
-            time.sleep(WAIT_POLL_S)
-            others = self._others_training()
-
-    def _scratch(self) -> Path:
-        """A fresh scratch folder; those of dead processes are removed first."""
-        parent = self.folder.parent
-        try:
-            parent.mkdir(parents=True, exist_ok=True)
-            for stale in parent.glob(f"{self.folder.name}.tmp*"):
-                if not _scratch_alive(stale):
-                    shutil.rmtree(stale, ignore_errors=True)
-            scratch = parent / f"{self.folder.name}.tmp{_scratch_owner()}"
-            shutil.rmtree(scratch, ignore_errors=True)
-            scratch.mkdir()
-        except PermissionError:
-            raise PermissionError(
-                f"The {self.kind} cache {self.cache_dir} is not writable: point "
-                f"{CACHE_VARIABLE} (or solo.cache_dir) at a writable folder."
-            ) from None
-        return scratch
-
-    def _check_free_space(self, experiment: Experiment, scratch: Path) -> None:
-        """Refuses to train when the cache cannot hold the checkpoint: the experiment's
-        state now plus, off-policy, its replay buffer when full (frames x bytes a frame)."""
-        needed = _saved_bytes(experiment.state_dict())
+    @staticmethod
+    def _checkpoint_bytes(experiment: Experiment) -> int:
+        """About what the run's checkpoint will take: the experiment's state now plus,
+        off-policy, its replay buffer when full (frames x bytes a frame)."""
+        needed = saved_bytes(experiment.state_dict())
         if not experiment.on_policy:
             fake = experiment.test_env.fake_tensordict()
             frame = sum(v.numel() * v.element_size() for v in fake.values(True, True)) / max(1, fake.numel())
             frames = min(experiment.config.get_max_n_frames(False), experiment.config.off_policy_memory_size)
             needed += int(2 * frames * frame)  # the buffer holds processed keys beside the env's
-        needed = int(needed * 1.1) + (1 << 20)
-        free = shutil.disk_usage(scratch).free
-        if free < needed:
-            raise OSError(
-                f"The {self.kind} cache {self.cache_dir} has {free / 2**20:,.0f} MiB free, but the "
-                f"{self.kind} run's checkpoint needs about {needed / 2**20:,.0f} MiB: free space there "
-                f"or point {CACHE_VARIABLE} (or {self.kind}.cache_dir) at a folder with room."
-            )
+        return int(needed * 1.1) + (1 << 20)
 
     def run(self) -> Path:
         """Trains the experiment into a scratch folder, then moves it into the cache."""
-        scratch = self._scratch()
+        entry = self.entry
+        scratch = entry.scratch()
         print(
             f"[benchmarl-mates] {self.kind} phase: {algorithm_name(self.algorithm_config)} on "
             f"{'the single-agent counterpart of ' if self.kind == 'solo' else ''}"
@@ -353,16 +251,12 @@ class PrerequisiteRun:
                 ),
                 callbacks=[selection] if selection is not None else None,
             )
-            self._check_free_space(experiment, scratch)
+            entry.check_room(self._checkpoint_bytes(experiment), scratch)
             try:
                 experiment.run()
             except (OSError, RuntimeError) as error:
                 if "No space left" in str(error) or "unexpected pos" in str(error):
-                    raise OSError(
-                        f"The {self.kind} cache {self.cache_dir} ran out of disk space while the "
-                        f"{self.kind} run wrote its checkpoint ({error}): free space there or point "
-                        f"{CACHE_VARIABLE} (or {self.kind}.cache_dir) at a folder with room."
-                    ) from error
+                    raise entry.out_of_space(error) from error
                 raise
             checkpoints = sorted(scratch.glob("*/checkpoints/checkpoint_*.pt"))
             if selection is not None and selection.selected is None:
@@ -388,8 +282,7 @@ class PrerequisiteRun:
         except BaseException:
             shutil.rmtree(scratch, ignore_errors=True)
             raise
-        shutil.rmtree(self.folder, ignore_errors=True)
-        scratch.rename(self.folder)
+        entry.commit(scratch)
         checkpoint = self.folder / manifest["checkpoint"]
         chosen = manifest.get("selected")
         print(

@@ -1,0 +1,230 @@
+"""Prerequisite checkpoints, resolved once: the settings node of a kind of prerequisite
+(``solo.*``, ``expert.*``), the run those settings configure, and the one path by which a
+checkpoint reaches a run: given (``<kind>.checkpoint``) or trained / reused from the cache,
+then checked against the run, whatever door it came in by.
+"""
+from __future__ import annotations
+
+import dataclasses
+import random
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Sequence
+
+import numpy as np
+import torch
+
+from benchmarl_mates.checkpoints import agents_held, CheckpointError, network_state
+from benchmarl_mates.option_checks import check_options
+from benchmarl_mates.prerequisites.cache import default_cache_dir
+from benchmarl_mates.prerequisites.run import find_record, PrerequisiteRun
+from benchmarl_mates.prerequisites.selection import check_selection
+
+
+@contextmanager
+def preserved_random_state():
+    """Restores Python's, NumPy's and torch's random state on exit."""
+    states = random.getstate(), np.random.get_state(), torch.random.get_rng_state()
+    cuda = torch.cuda.get_rng_state_all() if torch.cuda.is_available() else None
+    try:
+        yield
+    finally:
+        random.setstate(states[0])
+        np.random.set_state(states[1])
+        torch.random.set_rng_state(states[2])
+        if cuda is not None:
+            torch.cuda.set_rng_state_all(cuda)
+
+
+@dataclass
+class RunSettings:
+    """``solo.*`` (``expert.*`` likewise): where a prerequisite checkpoint comes from.
+
+    Args:
+        checkpoint: a BenchMARL checkpoint of the prerequisite experiment (``None``: train
+            the run, or reuse it from the cache).
+        experiment: experiment fields that differ for the prerequisite run (e.g. frames).
+        algorithm: algorithm fields that differ for it (e.g.
+            ``algorithm.entropy_coef=0.01 +solo.algorithm.entropy_coef=0.0``: an entropy
+            bonus in the multi-agent phase only, on the same solo policy).
+        cache_dir: the cache (``None``: ``$BENCHMARL_MATES_CACHE`` or
+            ``~/.cache/benchmarl_mates``).
+        retrain: train the run again even if it is cached.
+        select: which checkpoint the run keeps: ``last`` (BenchMARL's checkpoint at end) or
+            ``best`` (of its evaluations, by mean return; ``prerequisites/selection.py``).
+    """
+
+    checkpoint: Optional[str] = None
+    experiment: Dict[str, Any] = field(default_factory=dict)
+    algorithm: Dict[str, Any] = field(default_factory=dict)
+    cache_dir: Optional[str] = None
+    retrain: bool = False
+    select: str = "last"
+
+    def check(self, node: str) -> None:
+        """Types, as ``<node>.<option>`` (``solo``, ``expert``)."""
+        check_options(node, vars(self), {"retrain": "bool"})
+        check_selection(self.select, node)
+        for name in ("experiment", "algorithm"):
+            if not isinstance(getattr(self, name), dict):
+                raise ValueError(
+                    f"{node}.{name}={getattr(self, name)!r}: must be a mapping of {name} fields; e.g. "
+                    f"+{node}.{name}.{EXAMPLE_OVERRIDES[name]}."
+                )
+        if self.checkpoint is not None and not isinstance(self.checkpoint, str):
+            raise ValueError(f"{node}.checkpoint={self.checkpoint!r}: must be a path to a BenchMARL checkpoint (or null).")
+
+    def cache_path(self) -> Path:
+        """``cache_dir``, or the default cache (``$BENCHMARL_MATES_CACHE``)."""
+        return default_cache_dir() if self.cache_dir is None else Path(self.cache_dir).expanduser()
+
+
+#: what each kind of prerequisite run is, for the errors
+RUN_KINDS = {
+    "solo": "a policy trained alone on the task's single-agent counterpart",
+    "expert": "Classic MARL trained on the multi-agent task",
+}
+
+#: an example override of each config a prerequisite run may override, for the error
+EXAMPLE_OVERRIDES = {"experiment": "max_n_frames=600000", "algorithm": "entropy_coef=0.0"}
+
+
+def with_overrides(config, overrides: Dict[str, Any], where: str):
+    """``config`` (BenchMARL's experiment or algorithm config) with a prerequisite run's
+    overrides ``where`` (e.g. ``solo.experiment``), refusing unknown fields."""
+    kind = where.rsplit(".", 1)[-1]
+    fields = {f.name for f in dataclasses.fields(config)}
+    unknown = sorted(set(overrides) - fields)
+    if unknown:
+        raise ValueError(
+            f"{where} has unknown {kind} fields {unknown}: use fields of "
+            f"BenchMARL's {kind} config (e.g. +{where}.{EXAMPLE_OVERRIDES[kind]})."
+        )
+    return dataclasses.replace(config, **overrides)
+
+
+def configured_run(kind: str, settings: RunSettings, **fields) -> PrerequisiteRun:
+    """The ``kind`` run of :class:`PrerequisiteRun` ``fields`` (task, algorithm, networks,
+    experiment, seed), with the settings' algorithm and experiment overrides and cache."""
+    return PrerequisiteRun(
+        kind=kind,
+        **{
+            **fields,
+            "algorithm_config": with_overrides(fields["algorithm_config"], settings.algorithm, f"{kind}.algorithm"),
+            "experiment_config": with_overrides(fields["experiment_config"], settings.experiment, f"{kind}.experiment"),
+        },
+        cache_dir=settings.cache_path(),
+        retrain=settings.retrain,
+        select=settings.select,
+    )
+
+
+def resolve_checkpoint(
+    kind: str, settings: RunSettings, run: Optional[PrerequisiteRun], **checks
+) -> str:
+    """The checkpoint of the ``kind`` prerequisite: ``settings.checkpoint`` if given, else
+    ``run``'s (trained now or reused, the caller's random state untouched), checked against
+    ``run`` by :func:`check_prerequisite_checkpoint` (``checks``: its other arguments).
+    ``run`` may be ``None`` only with a given checkpoint (a task without a profile)."""
+    checkpoint = settings.checkpoint or None  # <kind>.checkpoint= (empty) means: train
+    if checkpoint is not None and not Path(checkpoint).expanduser().is_file():
+        raise CheckpointError(
+            f"Checkpoint not found: {checkpoint}. Leave {kind}.checkpoint unset to train (or "
+            f"reuse) the {kind} run ({RUN_KINDS[kind]}), or point it at a BenchMARL "
+            "checkpoints/checkpoint_<frames>.pt of one."
+        )
+    if checkpoint is None:
+        with preserved_random_state():
+            checkpoint = str(run.checkpoint())
+    check_prerequisite_checkpoint(checkpoint, run, kind=kind, **checks)
+    return checkpoint
+
+
+def _differences(theirs: Any, ours: Any) -> str:
+    if isinstance(theirs, dict) and isinstance(ours, dict):
+        keys = sorted(k for k in set(theirs) | set(ours) if theirs.get(k) != ours.get(k))
+        return ", ".join(f"{k}: {theirs.get(k)!r} there, {ours.get(k)!r} here" for k in keys)
+    return f"{theirs!r} there, {ours!r} here"
+
+
+def check_prerequisite_checkpoint(
+    checkpoint: str,
+    phase: Optional[PrerequisiteRun],
+    groups: Sequence[str],
+    observation: Dict[str, List[int]],
+    action: Dict[str, List[int]],
+    narrower_observation: bool = False,
+    agents: int = 1,
+    kind: str = "solo",
+    team_key: Optional[str] = None,
+    q_networks: Optional[int] = None,
+) -> None:
+    """Refuses a prerequisite checkpoint that was not trained for this run, before any model
+    is built (``kind="solo"``; ``kind="expert"`` with the team's ``agents``: an
+    expert-guided baseline's expert).
+
+    With a record (``run.json``, written by the prerequisite run): its task, task config and
+    algorithm must be ``phase``'s, its per-agent observation and action shapes this run's.
+    Without one (a user's own BenchMARL run): it must hold the experience of ``agents`` agents.
+    ``narrower_observation`` (full fine-tuning widens the input layer): the counterpart
+    config and the observation may differ, the weights' shapes are checked when loaded.
+    ``team_key`` (an expert's): that task config field may differ. A parameter-shared expert
+    labels the agents of any team the same way (the team-size evaluation of an R2BC run
+    rebuilds it at other sizes). ``q_networks`` (ISAC's): the critic must be that many
+    stacked Q-networks, one per slot of SAC's loss.
+    """
+    trained_on = "this task's single-agent counterpart" if kind == "solo" else "this task"
+    fix = (
+        f"Leave {kind}.checkpoint unset to train (or reuse) the matching {kind} run, or pass "
+        f"a checkpoint of {trained_on} and algorithm."
+    )
+    if q_networks is not None:
+        for group in groups:
+            _check_q_networks(checkpoint, group, q_networks, kind)
+    record = find_record(checkpoint)
+    if record is None:
+        for group in groups:
+            held = agents_held(checkpoint, group)
+            if held not in (None, agents):
+                raise CheckpointError(
+                    f"{checkpoint} holds the experience of {held} agents in group '{group}' "
+                    f"(its replay buffer), but {'a solo policy is trained alone' if kind == 'solo' else f'this team has {agents}'}. {fix}"
+                )
+        return
+    held = record.get("key", {}).get("kind")
+    if held is not None and held != kind:
+        raise CheckpointError(
+            f"The {kind} checkpoint {checkpoint} comes from a prerequisite run of kind '{held}' "
+            f"({RUN_KINDS.get(held, held)}), not '{kind}' ({RUN_KINDS.get(kind, kind)}). {fix}"
+        )
+    if phase is not None:
+        theirs = record.get("key", {})
+        fields = ("task", "algorithm") if narrower_observation else ("task", "task_config", "algorithm")
+        ours_fields = phase.key_fields()
+        for field_name in fields:
+            mine, ours = theirs.get(field_name), ours_fields[field_name]
+            if field_name == "task_config" and team_key is not None and isinstance(mine, dict):
+                mine, ours = ({k: v for k, v in c.items() if k != team_key} for c in (mine, ours))
+            if mine != ours:
+                raise CheckpointError(
+                    f"The {kind} checkpoint {checkpoint} was trained with another "
+                    f"{field_name} ({_differences(mine, ours)}). {fix}"
+                )
+    for name, shapes in (("observation", observation), ("action", action)):
+        if name in record and record[name] != shapes and not (narrower_observation and name == "observation"):
+            raise CheckpointError(
+                f"The {kind} checkpoint {checkpoint} was trained on {name}s of per-agent shape "
+                f"{record[name]}, this run has {shapes}. {fix}"
+            )
+
+
+def _check_q_networks(checkpoint: str, group: str, n: int, kind: str) -> None:
+    critic = network_state(checkpoint, group, "critic")
+    if {tuple(v.shape[:1]) for v in critic.values()} != {(n,)} or any(v.dim() < 2 for v in critic.values()):
+        raise CheckpointError(
+            f"The {kind} critic in {checkpoint} is not SAC's {n} stacked Q-networks "
+            f"(its tensors have shapes {sorted({tuple(v.shape) for v in critic.values()})}): "
+            f"it was trained with another algorithm. Train the {kind} run with "
+            f"algorithm=isac (leave {kind}.checkpoint unset) or pass an ISAC {kind} checkpoint."
+        )
