@@ -45,6 +45,9 @@ VARIANTS = {
     "slow_actor": ["model.lr=5e-5", "critic_model.lr=5e-4"],
     "slower_actor": ["model.lr=1e-5", "critic_model.lr=5e-4"],
     "slow_actor_solo_view": ["model.lr=5e-5", "critic_model.lr=5e-4", "model.adapter_init=solo_view"],
+    # SAC's temperature held at the scale's initial 0.01 (BenchMARL's fixed_alpha), a tenth of it
+    "fixed_temperature": ["algorithm.fixed_alpha=true"],
+    "fixed_small_temperature": ["algorithm.fixed_alpha=true", "algorithm.alpha_init=0.001"],
 }
 SAMPLES = 1024
 
