@@ -20,16 +20,16 @@ def test_a_checkpoint_set_on_the_model_is_checked_as_the_solo_checkpoint_is(tmp_
         experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"model.checkpoint={checkpoint}"))
 
 
-def test_an_isac_run_refuses_a_solo_critic_that_is_not_stacked_q_networks(tmp_path):
+def test_an_isac_run_refuses_solo_q_networks_of_another_count(tmp_path):
     import shutil
 
-    ippo = solo_run(tmp_path).checkpoint()
+    isac = solo_run(tmp_path, algorithm="isac").checkpoint()
     bare = tmp_path / "mine" / "checkpoint.pt"  # no run.json: checked by what it holds
     bare.parent.mkdir()
-    shutil.copy(ippo, bare)
-    overrides = ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.checkpoint={bare}")
+    shutil.copy(isac, bare)
+    overrides = ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.checkpoint={bare}", "algorithm.num_qvalue_nets=3")
     overrides[0] = "algorithm=isac"
-    with pytest.raises(CheckpointError, match=r"solo critic in .* is not SAC's 2 stacked Q-networks .* algorithm=isac"):
+    with pytest.raises(CheckpointError, match=r"solo critic in .* is not SAC's 3 stacked Q-networks .* algorithm=isac"):
         experiment_from_overrides(overrides)
 
 

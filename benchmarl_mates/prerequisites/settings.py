@@ -15,7 +15,7 @@ from typing import Any, Dict, List, Optional, Sequence
 import numpy as np
 import torch
 
-from benchmarl_mates.checkpoints import agents_held, CheckpointError, network_state
+from benchmarl_mates.checkpoints import agents_held, CheckpointError, critic_kind, network_state
 from benchmarl_mates.option_checks import check_options
 from benchmarl_mates.prerequisites.cache import default_cache_dir
 from benchmarl_mates.prerequisites.run import find_record, PrerequisiteRun
@@ -179,9 +179,6 @@ def check_prerequisite_checkpoint(
         f"Leave {kind}.checkpoint unset to train (or reuse) the matching {kind} run, or pass "
         f"a checkpoint of {trained_on} and algorithm."
     )
-    if q_networks is not None:
-        for group in groups:
-            _check_q_networks(checkpoint, group, q_networks, kind)
     record = find_record(checkpoint)
     if record is None:
         for group in groups:
@@ -191,6 +188,7 @@ def check_prerequisite_checkpoint(
                     f"{checkpoint} holds the experience of {held} agents in group '{group}' "
                     f"(its replay buffer), but {'a solo policy is trained alone' if kind == 'solo' else f'this team has {agents}'}. {fix}"
                 )
+        _check_q_networks(checkpoint, groups, q_networks, kind)
         return
     held = record.get("key", {}).get("kind")
     if held is not None and held != kind:
@@ -217,11 +215,18 @@ def check_prerequisite_checkpoint(
                 f"The {kind} checkpoint {checkpoint} was trained on {name}s of per-agent shape "
                 f"{record[name]}, this run has {shapes}. {fix}"
             )
+    _check_q_networks(checkpoint, groups, q_networks, kind)
 
 
-def _check_q_networks(checkpoint: str, group: str, n: int, kind: str) -> None:
-    critic = network_state(checkpoint, group, "critic")
-    if {tuple(v.shape[:1]) for v in critic.values()} != {(n,)} or any(v.dim() < 2 for v in critic.values()):
+def _check_q_networks(checkpoint: str, groups: Sequence[str], n: Optional[int], kind: str) -> None:
+    """Refuses Q-networks that are not ``n`` stacked ones (``n=None``: no check). A
+    state-value critic is left to the solo network's own check, which names it."""
+    for group in groups if n is not None else []:
+        if critic_kind(checkpoint, group) != "qvalue":
+            continue
+        critic = network_state(checkpoint, group, "critic")
+        if {tuple(v.shape[:1]) for v in critic.values()} == {(n,)} and all(v.dim() >= 2 for v in critic.values()):
+            continue
         raise CheckpointError(
             f"The {kind} critic in {checkpoint} is not SAC's {n} stacked Q-networks "
             f"(its tensors have shapes {sorted({tuple(v.shape) for v in critic.values()})}): "
