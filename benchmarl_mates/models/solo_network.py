@@ -20,7 +20,7 @@ from benchmarl.models.common import Model, ModelConfig, parse_model_config
 
 from benchmarl_mates.checkpoints import CheckpointError, copy_tensors, critic_kind, network_state
 from benchmarl_mates.models.roles import apply_roles, FINETUNED, FROZEN, NETWORK, RoleModel, SoloBackedConfig, VALUE_HEAD
-from benchmarl_mates.models.solo_view import solo_view_for
+from benchmarl_mates.models.solo_view import key_name, solo_view_for
 from benchmarl_mates.option_checks import check_options
 
 
@@ -106,7 +106,7 @@ class SoloNetwork(RoleModel, Model):
         self.out_keys = self.model.out_keys
         self.view_key, self.view = None, None
         if solo_view is not None:
-            (self.view_key,) = [k for k in self.in_keys if (k[-1] if isinstance(k, tuple) else k) == solo_view["key"]]
+            (self.view_key,) = [k for k in self.in_keys if key_name(k) == solo_view["key"]]
             size = self.input_spec[self.view_key].shape[-1]
             self.view = solo_view_for(solo_view, [self.view_key], [size], self.device)
         self.checkpoint = checkpoint

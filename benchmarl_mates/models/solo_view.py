@@ -31,13 +31,18 @@ class SoloView(nn.Module):
         return torch.where(self.neighbours, self.fill.to(x.dtype), x)
 
 
+def key_name(key) -> str:
+    """The last part of a tensordict key: ``("agents", "observation")`` -> ``"observation"``."""
+    return key[-1] if isinstance(key, tuple) else key
+
+
 def solo_view_for(view: Dict[str, Any], in_keys: Sequence, feature_sizes: Sequence[int], device) -> SoloView:
     """The :class:`SoloView` of a model whose inputs ``in_keys`` (per-agent sizes
     ``feature_sizes``, flat; or one image key) are concatenated on the last dim; the
     observation key ``view["key"]`` gets the view, the others pass."""
     neighbours = torch.as_tensor(view["neighbours"], dtype=torch.bool, device=device)
     fill = torch.as_tensor(view["fill"], dtype=torch.float32, device=device)
-    names = [key[-1] if isinstance(key, tuple) else key for key in in_keys]
+    names = [key_name(key) for key in in_keys]
     if view["key"] not in names:
         raise ValueError(f"The solo view is of input '{view['key']}', which this model does not read ({names}).")
     if len(in_keys) == 1:
