@@ -64,12 +64,14 @@ def test_aggregate_pools_seeds_into_the_table_and_figure(tmp_path):
 def test_a_run_with_overrides_beyond_its_place_is_labelled_as_a_variant(tmp_path):
     from benchmarl_mates.reproduce.aggregate import Run
 
-    def run(*overrides):
+    def run(*overrides, placed=("algorithm=ippo", "task=vmas/navigation")):
         folder = tmp_path / str(len(list(tmp_path.iterdir())))
         (folder / ".hydra").mkdir(parents=True)
-        (folder / ".hydra" / "overrides.yaml").write_text(
-            "".join(f"- {o}\n" for o in ["scale=mini", "reproduce.figure=fig3", "reproduce.threads=1",
-                                          "algorithm=ippo", "task=vmas/navigation", "task.n_agents=8", *overrides]))
+        given = ["scale=mini", "reproduce.figure=fig3", "reproduce.threads=1", *placed, "task.n_agents=8", *overrides]
+        (folder / ".hydra" / "overrides.yaml").write_text("".join(f"- {o}\n" for o in given))
+        # what Hydra records the run composed: the given choices, else the config's defaults
+        choices = {"algorithm": "ippo", "task": "vmas/navigation", **dict(o.split("=", 1) for o in given if o.split("=")[0] in ("algorithm", "task", "model"))}
+        (folder / ".hydra" / "hydra.yaml").write_text(json.dumps({"hydra": {"runtime": {"choices": choices}}}))
         (folder / "status.json").write_text(json.dumps({"experiment": str(folder)}))
         return Run(folder)
 
@@ -80,3 +82,6 @@ def test_a_run_with_overrides_beyond_its_place_is_labelled_as_a_variant(tmp_path
     assert tried.base_method == "MATES" and tried.seed == 0 and tried.is_try
     assert run("model=solo", "seed=0").method == "Solo"
     assert not run("model=mates", "model.adapter_init=plain", "seed=1").is_try
+    # launched without algorithm= and task=: placed by what it composed (the reproduce defaults)
+    default = run("model=mates", "seed=0", "experiment.max_n_frames=600000", placed=())
+    assert default.cell == "IPPO vmas/navigation" and default.method == "MATES (experiment.max_n_frames=600000)"

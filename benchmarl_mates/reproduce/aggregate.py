@@ -56,9 +56,12 @@ class Run:
         self.folder = folder
         self.status = read_status(folder)
         overrides = dict(o.lstrip("+").split("=", 1) for o in OmegaConf.load(folder / ".hydra" / "overrides.yaml"))
-        self.algorithm, self.task = overrides["algorithm"], overrides["task"]
+        # what the run composed, also where the config's defaults chose it (IPPO, Navigation)
+        choices = OmegaConf.load(folder / ".hydra" / "hydra.yaml").hydra.runtime.choices
+        self.algorithm, self.task = choices["algorithm"], choices["task"]
         self.seed = int(overrides.get("seed", 0))
-        name = METHOD_NAMES.get(overrides["model"], overrides["model"])
+        model = choices["model"]
+        name = METHOD_NAMES.get(model, model)
         variant = [overrides["model.adapter_init"]] if "model.adapter_init" in overrides else []
         variant += [f"{k}={v}" for k, v in overrides.items()
                     if k not in PLACING and not k.startswith(("reproduce.", "task."))]
