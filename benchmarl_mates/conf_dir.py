@@ -1,8 +1,17 @@
-"""Where the package's Hydra configs live once installed (``conf/`` in the repository)."""
-from importlib.resources import files
+"""Where the package's Hydra configs are: ``conf/`` beside the package in the repository,
+``benchmarl_mates/conf/`` in an installed wheel (``setup.py`` maps one to the other)."""
 from pathlib import Path
 
-CONF_DIR = Path(str(files("benchmarl_mates.conf")))
+_PACKAGE = Path(__file__).parent
+
+
+def conf_dir(package: Path = _PACKAGE) -> Path:
+    """The configs of the package folder ``package``: shipped inside it, or the source tree's."""
+    shipped = package / "conf"
+    return shipped if shipped.is_dir() else package.parent / "conf"
+
+
+CONF_DIR = conf_dir()
 
 
 def layers_yaml(name: str) -> str:

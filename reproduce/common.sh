@@ -2,7 +2,7 @@
 # Not run on its own.
 #
 # Options (all optional):
-#   --scale ci|mini|paper   budgets (benchmarl_mates/conf/scale/*.yaml); default ci
+#   --scale ci|mini|paper   budgets (conf/scale/*.yaml); default ci
 #   --seeds 0,1,2           default: ci 0; mini 0,1,2; paper 0,1,2,3,4
 #   --algorithms ippo,isac  default: ci and paper ippo,isac; mini ippo
 #   --tasks vmas/navigation,vmas/discovery_lidar,pogema/lifelong

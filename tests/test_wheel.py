@@ -1,4 +1,5 @@
-"""The wheel ships what the source tree has: every config yaml, the Hydra plugin, and no
+"""The wheel ships what the source tree has: every config yaml of ``conf/`` (as
+``benchmarl_mates/conf``), the Hydra plugin, and no
 setuptools warning about folders left out of ``packages`` (a later setuptools drops them)."""
 import subprocess
 import sys
@@ -17,7 +18,8 @@ def test_the_wheel_holds_every_yaml_of_the_source_tree(tmp_path):
     assert "is absent from the `packages` configuration" not in built.stdout + built.stderr
     (wheel,) = tmp_path.glob("benchmarl_mates-*.whl")
     shipped = set(zipfile.ZipFile(wheel).namelist())
-    yamls = {str(p.relative_to(ROOT)) for p in (ROOT / "benchmarl_mates" / "conf").rglob("*.yaml")}
+    # conf/ at the top of the source tree ships inside the package
+    yamls = {f"benchmarl_mates/{p.relative_to(ROOT)}" for p in (ROOT / "conf").rglob("*.yaml")}
     assert yamls and yamls <= shipped
     assert "hydra_plugins/benchmarl_mates/mates_searchpath.py" in shipped
     assert "hydra_plugins/__init__.py" not in shipped  # a namespace package, as Hydra requires

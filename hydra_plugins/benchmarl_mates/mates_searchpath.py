@@ -6,7 +6,7 @@ imported (and registers its models, algorithms and tasks) only for BenchMARL's a
 from hydra.core.config_search_path import ConfigSearchPath, SearchPathQuery
 from hydra.plugins.search_path_plugin import SearchPathPlugin
 
-MATES_CONF = "pkg://benchmarl_mates.conf"
+PROVIDER = "benchmarl-mates"
 
 
 def _is_benchmarl_conf(path: str) -> bool:
@@ -19,17 +19,18 @@ def _is_benchmarl_conf(path: str) -> bool:
 
 class MatesSearchPathPlugin(SearchPathPlugin):
     def manipulate_search_path(self, search_path: ConfigSearchPath) -> None:
-        paths = [element.path for element in search_path.get_path()]
-        benchmarl_conf = [path for path in paths if _is_benchmarl_conf(path)]
-        if not benchmarl_conf or MATES_CONF in paths:
+        elements = search_path.get_path()
+        benchmarl_conf = [e.path for e in elements if _is_benchmarl_conf(e.path)]
+        if not benchmarl_conf or any(e.provider == PROVIDER for e in elements):
             return
         from benchmarl_mates import register
+        from benchmarl_mates.conf_dir import CONF_DIR  # the source tree's conf/ or the wheel's
 
         register()
         # Ahead of BenchMARL's conf: our primary config.yaml shadows BenchMARL's
         # (same defaults plus the per-actor critic, experiment and variant hooks).
         search_path.prepend(
-            provider="benchmarl-mates",
-            path=MATES_CONF,
+            provider=PROVIDER,
+            path=f"file://{CONF_DIR}",
             anchor=SearchPathQuery(path=benchmarl_conf[0]),
         )
