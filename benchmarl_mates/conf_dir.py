@@ -8,7 +8,7 @@ _PACKAGE = Path(__file__).parent
 def conf_dir(package: Path = _PACKAGE) -> Path:
     """The configs of the package folder ``package``: shipped inside it, or the source tree's."""
     shipped = package / "conf"
-    return shipped if shipped.is_dir() else package.parent / "conf"
+    return shipped if (shipped / "config.yaml").is_file() else package.parent / "conf"
 
 
 CONF_DIR = conf_dir()
