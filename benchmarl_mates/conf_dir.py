@@ -2,16 +2,9 @@
 ``benchmarl_mates/conf/`` in an installed wheel (``setup.py`` maps one to the other)."""
 from pathlib import Path
 
-_PACKAGE = Path(__file__).parent
-
-
-def conf_dir(package: Path = _PACKAGE) -> Path:
-    """The configs of the package folder ``package``: shipped inside it, or the source tree's."""
-    shipped = package / "conf"
-    return shipped if (shipped / "config.yaml").is_file() else package.parent / "conf"
-
-
-CONF_DIR = conf_dir()
+_SHIPPED = Path(__file__).parent / "conf"
+#: the wheel's configs if they are there (a folder holding the primary config), else the source tree's
+CONF_DIR = _SHIPPED if (_SHIPPED / "config.yaml").is_file() else Path(__file__).parents[1] / "conf"
 
 
 def layers_yaml(name: str) -> str:
