@@ -193,7 +193,7 @@ class R2bc:
                 network_state(self.expert_checkpoint, group, "actor"),
                 where=f"the expert actor in {self.expert_checkpoint}",
             )
-            apply_roles(expert, dict.fromkeys(dict(expert.named_parameters()), FROZEN))
+            apply_roles(expert, {name: FROZEN for name, _ in expert.named_parameters()})
             self.expert_policies[group] = expert
         return self.expert_policies[group]
 
