@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import math
 import re
 import signal
 import tempfile
@@ -35,7 +34,6 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import torch
 from omegaconf import OmegaConf
-from scipy.stats import t as student_t
 from tqdm import tqdm
 
 from benchmarl.experiment import Experiment
@@ -45,6 +43,7 @@ from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
 from benchmarl_mates.compose import compose_config, experiment_from_overrides
 from benchmarl_mates.metrics import held_out_metrics
+from benchmarl_mates.statistics import mean_ci95
 from benchmarl_mates.tasks.registry import profile_of
 
 #: overrides an evaluation replaces: team size, folders, loggers, prerequisite checkpoints
@@ -103,16 +102,6 @@ def check_placement(overrides: List[str], size: int, team_key: str, config_name:
         if bounded:
             signal.setitimer(signal.ITIMER_REAL, 0)
             signal.signal(signal.SIGALRM, previous)
-
-
-def mean_ci95(values: Sequence[float]) -> Tuple[float, float]:
-    """Mean and the half-width of its 95% Student-t confidence interval (0 for one value)."""
-    n = len(values)
-    mean = sum(values) / n
-    if n < 2:
-        return mean, 0.0
-    sd = math.sqrt(sum((v - mean) ** 2 for v in values) / (n - 1))
-    return mean, float(student_t.ppf(0.975, n - 1)) * sd / math.sqrt(n)
 
 
 def latest_checkpoint(source: Path) -> Path:

@@ -10,7 +10,7 @@ import torch
 from benchmarl_mates.checkpoints import load_checkpoint
 from benchmarl_mates.compose import experiment_from_overrides
 from benchmarl_mates.evaluate import (
-    evaluate_team_sizes, latest_checkpoint, load_policy, main, mean_ci95, run_overrides,
+    evaluate_team_sizes, latest_checkpoint, load_policy, main, run_overrides,
 )
 
 
@@ -26,14 +26,6 @@ def _hydra_run(tmp_path, *overrides):
 
 def _cached_runs(cache):
     return sorted(str(p) for p in cache.rglob("checkpoint_*.pt"))
-
-
-def test_mean_ci95_is_student_t():
-    assert mean_ci95([1.0]) == (1.0, 0.0)
-    mean, ci = mean_ci95([1.0, 2.0, 3.0])  # sd 1, t(2) = 4.303 (tables give 3 decimals)
-    assert mean == 2.0 and ci == pytest.approx(4.303 / 3 ** 0.5, rel=1e-4)
-    values = [float(i % 2) for i in range(100)]  # sd 0.5025, t(99) = 1.984
-    assert mean_ci95(values)[1] == pytest.approx(1.984 * 0.50252 / 10, rel=1e-3)
 
 
 @pytest.mark.parametrize("model", ["mates", "r2bc"])

@@ -50,7 +50,8 @@ def test_aggregate_pools_seeds_into_the_table_and_figure(tmp_path):
     table = aggregate("fig4", runs, tmp_path / "fig4").read_text()
     # Classic MARL is not an ablation: the two Random policy runs; 2 seeds x 2 episodes pooled
     assert "2 runs, seeds [0, 1]" in table
-    assert re.search(r"\| IPPO vmas/navigation \| Random policy \| steps_to_complete \| 4 \| [\d.]+ \| [\d.]+ \| 4 \|", table), table
+    assert re.search(r"\| IPPO vmas/navigation \| Random policy \| steps_to_complete \| 4 \| [\d.]+ \| [\d.]+ \| "
+                     r"[\d.]+ \[[\d.]+, [\d.]+\] \| 2 \| 4 \|", table), table
     assert "Classic MARL" not in table
     assert (tmp_path / "fig4" / "fig4.png").stat().st_size > 0
     curves = aggregate("fig2", runs, tmp_path / "fig2").read_text()
@@ -83,5 +84,8 @@ def test_a_run_with_overrides_beyond_its_place_is_labelled_as_a_variant(tmp_path
     assert run("model=solo", "seed=0").method == "Solo"
     assert not run("model=mates", "model.adapter_init=plain", "seed=1").is_try
     # launched without algorithm= and task=: placed by what it composed (the reproduce defaults)
-    default = run("model=mates", "seed=0", "experiment.max_n_frames=600000", placed=())
-    assert default.cell == "IPPO vmas/navigation" and default.method == "MATES (experiment.max_n_frames=600000)"
+    default = run("model=mates", "seed=0", placed=())
+    assert default.cell == "IPPO vmas/navigation" and default.method == "MATES"
+    # another budget is another cell, named with its frames; how often it evaluates names nothing
+    longer = run("model=mates", "seed=0", "experiment.max_n_frames=600000", "experiment.evaluation_interval=60000")
+    assert longer.cell == "IPPO vmas/navigation, 600k frames" and longer.method == "MATES" and not longer.is_try

@@ -10,8 +10,11 @@ CI, n) and the PNG, in one folder.
 - fig3 (team sizes, baselines) and fig4 (team sizes, ablations): each run's
   ``team_sizes.json``.
 
-Episodes of all seeds are pooled: mean and Student-t 95% CI over seeds x episodes (n).
-Cells are (algorithm, task) as in the paper; one subplot each.
+Episodes of all seeds are pooled: mean and Student-t 95% CI over seeds x episodes (n), as
+the paper reports; beside it the IQM with a 95% bootstrap interval stratified by seed
+(``benchmarl_mates.statistics``). Cells are (algorithm, task) as in the paper, one subplot
+each; a run trained for another number of frames than its scale's
+(``experiment.max_n_frames=``) is a cell of its own, named with its budget.
 """
 from __future__ import annotations
 
@@ -24,9 +27,9 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from omegaconf import OmegaConf
 
-from benchmarl_mates.evaluate import mean_ci95
 from benchmarl_mates.methods import CLASSIC_VMAS, METHODS
 from benchmarl_mates.reproduce.job import read_status
+from benchmarl_mates.statistics import iqm_ci95, mean_ci95
 from benchmarl_mates.tasks.registry import profile_of
 
 #: model choice -> the paper's method name
@@ -47,6 +50,8 @@ FIGURE_METHODS = {
 #: overrides that place a run in its figure (its cell, method and seed); any other one,
 #: e.g. a try of reproduce/tries.sh, names a variant of the method
 PLACING = ("scale", "algorithm", "task", "model", "model.adapter_init", "seed")
+#: overrides of the budget: the frames name the cell; how often it is evaluated names nothing
+BUDGET = ("experiment.max_n_frames", "experiment.evaluation_interval")
 
 
 class Run:
@@ -63,17 +68,19 @@ class Run:
         model = choices["model"]
         name = METHOD_NAMES.get(model, model)
         variant = [overrides["model.adapter_init"]] if "model.adapter_init" in overrides else []
-        variant += [f"{k}={v}" for k, v in overrides.items()
-                    if k not in PLACING and not k.startswith(("reproduce.", "task."))]
+        beyond = [k for k in overrides if k not in PLACING + BUDGET and not k.startswith(("reproduce.", "task."))]
+        variant += [f"{k}={overrides[k]}" for k in beyond]
         self.method = f"{name} ({', '.join(variant)})" if variant else name
         self.base_method = name
-        #: a try: overrides beyond the run's cell, method, adapter start and seed
-        self.is_try = any(k not in PLACING and not k.startswith(("reproduce.", "task.")) for k in overrides)
+        #: a try: overrides beyond the run's cell, budget, method, adapter start and seed
+        self.is_try = bool(beyond)
+        frames = overrides.get("experiment.max_n_frames")
+        self.budget = f", {int(frames) // 1000:,}k frames" if frames else ""
         self.experiment = Path(self.status["experiment"])
 
     @property
     def cell(self) -> str:
-        return f"{self.algorithm.upper()} {self.task}"
+        return f"{self.algorithm.upper()} {self.task}{self.budget}"
 
     def solo_frames(self) -> int:
         """Frames of the solo phase this run transferred (0 if none)."""
@@ -174,17 +181,29 @@ def _write_csv(path: Path, header: List[str], rows: List[list]) -> None:
         writer.writerows(rows)
 
 
+#: the summary columns of curves.csv, team_sizes.csv and table.md, after the point's x
+SUMMARY = ["mean", "ci95", "iqm", "iqm_low", "iqm_high", "seeds", "n"]
+
+
+def _summary(by_seed: Dict[int, List[float]]) -> list:
+    """One point's ``SUMMARY``: the paper's mean and t-interval over all episodes, the IQM
+    with its interval stratified by seed, the number of seeds and of episodes."""
+    pooled = [v for values in by_seed.values() for v in values]
+    return [*mean_ci95(pooled), *iqm_ci95(list(by_seed.values())), len(by_seed), len(pooled)]
+
+
 def training_curves(runs: List[Run], out: Path) -> List[list]:
     """Fig. 2: ``raw.csv``, ``curves.csv``, ``table.md`` (last evaluation), ``fig2a.png``
     (direct baselines), ``fig2b.png`` (expert-guided), ``fig2_variants.png`` (tries)."""
-    pooled: Dict[Tuple[str, str], Dict[int, List[float]]] = defaultdict(lambda: defaultdict(list))
+    pooled: Dict[Tuple[str, str], Dict[int, Dict[int, List[float]]]] = defaultdict(
+        lambda: defaultdict(lambda: defaultdict(list)))
     raw, offsets = [], {}
     for run in runs:
         metric = profile_of(run.task).headline
         offset = run.solo_frames()
         offsets[run.cell] = max(offsets.get(run.cell, 0), offset)
         for frames, values in run.evaluations(metric):
-            pooled[(run.cell, run.method)][offset + frames] += values
+            pooled[(run.cell, run.method)][offset + frames][run.seed] += values
             raw += [[run.cell, run.method, run.seed, offset + frames, metric, v] for v in values]
     _write_csv(out / "raw.csv", ["cell", "method", "seed", "frames", "metric", "value"], raw)
     panels: Dict[Tuple[str, str], Dict[str, list]] = defaultdict(dict)
@@ -192,13 +211,14 @@ def training_curves(runs: List[Run], out: Path) -> List[list]:
     headlines = {r.cell: profile_of(r.task).headline for r in runs}
     rows = []
     for (cell, method), by_frames in sorted(pooled.items()):
-        points = [(frames, *mean_ci95(values)) for frames, values in sorted(by_frames.items())]
-        rows += [[cell, method, headlines[cell], f, m, c, len(by_frames[f])] for f, m, c in points]
+        summaries = [(frames, _summary(by_seed)) for frames, by_seed in sorted(by_frames.items())]
+        rows += [[cell, method, headlines[cell], f, *summary] for f, summary in summaries]
+        points = [(f, summary[0], summary[1]) for f, summary in summaries]
         if len(points) == 1:  # trained nothing: one evaluation
             flat[(headlines[cell], cell)][method] = points[0][1]
         else:
             panels[(headlines[cell], cell)][method] = points
-    _write_csv(out / "curves.csv", ["cell", "method", "metric", "frames", "mean", "ci95", "n"], rows)
+    _write_csv(out / "curves.csv", ["cell", "method", "metric", "frames", *SUMMARY], rows)
     tries = {r.method for r in runs if r.is_try}
     base = {r.method: r.base_method for r in runs}
     xlabel = "environment frames (solo phase included)"
@@ -212,22 +232,21 @@ def training_curves(runs: List[Run], out: Path) -> List[list]:
         keep = lambda m: base[m] in tried  # noqa: E731
         _plot(out / "fig2_variants.png", "Tries and variants, during training (mean, 95% CI)",
               _split(panels, keep), xlabel, offsets, _split(flat, keep), list(headlines.values()))
-    last = {}
-    for cell, method, metric, frames, mean, ci, n in rows:
-        last[(cell, method)] = (metric, frames, mean, ci, n)
-    return [[cell, method, *values] for (cell, method), values in sorted(last.items())]
+    last = {(row[0], row[1]): row for row in rows}
+    return [last[key] for key in sorted(last)]
 
 
 def team_size_curves(runs: List[Run], out: Path, figure: str) -> List[list]:
     """Fig. 3/4: ``raw.csv``, ``team_sizes.csv``, ``table.md``, ``<figure>.png``; every
     metric of the task (the headline first), one row of subplots each."""
-    pooled: Dict[Tuple[str, str, str], Dict[int, List[float]]] = defaultdict(lambda: defaultdict(list))
+    pooled: Dict[Tuple[str, str, str], Dict[int, Dict[int, List[float]]]] = defaultdict(
+        lambda: defaultdict(lambda: defaultdict(list)))
     raw = []
     for run in runs:
         results = json.loads((run.folder / "team_sizes.json").read_text())
         for size, row in results["metrics"].items():
             for metric, stats in row.items():
-                pooled[(run.cell, run.method, metric)][int(size)] += stats["values"]
+                pooled[(run.cell, run.method, metric)][int(size)][run.seed] += stats["values"]
                 raw += [[run.cell, run.method, run.seed, int(size), metric, v] for v in stats["values"]]
     _write_csv(out / "raw.csv", ["cell", "method", "seed", "n_agents", "metric", "value"], raw)
     headlines = {r.cell: profile_of(r.task).headline for r in runs}
@@ -236,10 +255,10 @@ def team_size_curves(runs: List[Run], out: Path, figure: str) -> List[list]:
     order = lambda key: (key[0], key[2] != headlines[key[0]], key[2], key[1])  # noqa: E731
     for (cell, method, metric) in sorted(pooled, key=order):
         by_size = pooled[(cell, method, metric)]
-        points = [(size, *mean_ci95(values)) for size, values in sorted(by_size.items())]
-        panels[(metric, cell)][method] = points
-        rows += [[cell, method, metric, s, m, c, len(by_size[s])] for s, m, c in points]
-    _write_csv(out / "team_sizes.csv", ["cell", "method", "metric", "n_agents", "mean", "ci95", "n"], rows)
+        summaries = [(size, _summary(by_seed)) for size, by_seed in sorted(by_size.items())]
+        panels[(metric, cell)][method] = [(size, summary[0], summary[1]) for size, summary in summaries]
+        rows += [[cell, method, metric, size, *summary] for size, summary in summaries]
+    _write_csv(out / "team_sizes.csv", ["cell", "method", "metric", "n_agents", *SUMMARY], rows)
     title = "Team sizes: " + ("baselines" if figure == "fig3" else "ablations") + " (mean, 95% CI)"
     tries = {r.method for r in runs if r.is_try}
     base = {r.method: r.base_method for r in runs}
@@ -259,14 +278,15 @@ def aggregate(figure: str, runs_folder: Path, out: Path) -> Path:
         raise FileNotFoundError(f"No finished {figure} runs under {runs_folder}: run reproduce/{figure}.sh first.")
     out.mkdir(parents=True, exist_ok=True)
     if figure == "fig2":
-        rows = training_curves(runs, out)
-        header = "| cell | method | metric | frames (incl. solo) | mean | 95% CI | n |"
+        rows, x = training_curves(runs, out), "frames (incl. solo)"
     else:
-        rows = team_size_curves(runs, out, figure)
-        header = "| cell | method | metric | agents | mean | 95% CI | n |"
+        rows, x = team_size_curves(runs, out, figure), "agents"
     seeds = sorted({r.seed for r in runs})
-    lines = [f"{figure}: {len(runs)} runs, seeds {seeds}, from {runs_folder}", "", header, "|---" * 7 + "|"]
-    lines += [f"| {c} | {m} | {k} | {x:,} | {mean:.3f} | {ci:.3f} | {n} |" for c, m, k, x, mean, ci, n in rows]
+    lines = [f"{figure}: {len(runs)} runs, seeds {seeds}, from {runs_folder}",
+             "", "mean ± 95% Student-t CI over seeds x episodes (the paper's); IQM [95% bootstrap CI stratified by seed]", "",
+             f"| cell | method | metric | {x} | mean | 95% CI | IQM [95% CI] | seeds | n |", "|---" * 9 + "|"]
+    lines += [f"| {c} | {m} | {k} | {x:,} | {mean:.3f} | {ci:.3f} | {iqm:.3f} [{low:.3f}, {high:.3f}] | {s} | {n} |"
+              for c, m, k, x, mean, ci, iqm, low, high, s, n in rows]
     table = out / "table.md"
     table.write_text("\n".join(lines) + "\n")
     return table
