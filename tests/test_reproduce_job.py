@@ -26,7 +26,7 @@ def test_a_sweep_trains_records_skips_and_goes_on_after_a_failure(tmp_path):
     classic = runs / "algorithm=ippo,model=layers/mlp,seed=0,task=vmas/navigation"
     status = json.loads((classic / "status.json").read_text())
     assert status["train_done"] and status["team_sizes_done"] and status["trained"]
-    assert status["train_wall_s"] > 0
+    assert status["train_wall_s"] > 0 and 0 < status["train_cpu_s"] < 4 * status["train_wall_s"]
     results = json.loads((classic / "team_sizes.json").read_text())
     assert sorted(results["metrics"]) == ["2", "4"]  # the ci scale's team sizes
     assert not json.loads((runs / "algorithm=ippo,model=solo,seed=0,task=vmas/navigation" / "status.json").read_text())["trained"]
@@ -53,6 +53,11 @@ def test_aggregate_pools_seeds_into_the_table_and_figure(tmp_path):
     assert re.search(r"\| IPPO vmas/navigation \| Random policy \| steps_to_complete \| 4 \| [\d.]+ \| [\d.]+ \| "
                      r"[\d.]+ \[[\d.]+, [\d.]+\] \| 2 \| 4 \|", table), table
     assert "Classic MARL" not in table
+    # what each run cost, from its status.json: one row per run, a min / median / max line per method
+    costs = (tmp_path / "fig4" / "costs.csv").read_text().splitlines()
+    assert costs[0] == "cell,method,seed,train_wall_s,train_cpu_s,team_sizes_wall_s,team_sizes_cpu_s" and len(costs) == 3
+    assert all(float(v) > 0 for line in costs[1:] for v in line.split(",")[3:]), costs
+    assert re.search(r"\| IPPO vmas/navigation \| Random policy \| 2 \| [\d.]+ / [\d.]+ / [\d.]+ \|", table), table
     assert (tmp_path / "fig4" / "fig4.png").stat().st_size > 0
     curves = aggregate("fig2", runs, tmp_path / "fig2").read_text()
     assert "| IPPO vmas/navigation | Classic MARL | steps_to_complete | 1,200 |" in curves  # the last evaluation

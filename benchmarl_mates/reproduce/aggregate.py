@@ -12,7 +12,7 @@ CI, n) and the PNG, in one folder.
 
 Episodes of all seeds are pooled: mean and Student-t 95% CI over seeds x episodes (n), as
 the paper reports; beside it the IQM with a 95% bootstrap interval stratified by seed
-(``benchmarl_mates.statistics``). Cells are (algorithm, task) as in the paper, one subplot
+(``benchmarl_mates.intervals``). Cells are (algorithm, task) as in the paper, one subplot
 each; a run trained for another number of frames than its scale's
 (``experiment.max_n_frames=``) is a cell of its own, named with its budget.
 """
@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import statistics
 from collections import defaultdict
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
@@ -29,7 +30,7 @@ from omegaconf import OmegaConf
 
 from benchmarl_mates.methods import CLASSIC_VMAS, METHODS
 from benchmarl_mates.reproduce.job import read_status
-from benchmarl_mates.statistics import iqm_ci95, mean_ci95
+from benchmarl_mates.intervals import iqm_ci95, mean_ci95
 from benchmarl_mates.tasks.registry import profile_of
 
 #: model choice -> the paper's method name
@@ -271,6 +272,31 @@ def team_size_curves(runs: List[Run], out: Path, figure: str) -> List[list]:
     return rows
 
 
+def run_costs(runs: List[Run], out: Path) -> List[str]:
+    """``costs.csv`` (each run's wall and CPU seconds of training and of the team-size
+    evaluation, as its ``status.json`` records them; CPU blank where not recorded) and the
+    table.md lines: per cell and method, min / median / max over its runs."""
+    steps = ("train", "team_sizes")
+    rows = [[r.cell, r.method, r.seed, *(r.status.get(f"{step}_{kind}_s", "") for step in steps for kind in ("wall", "cpu"))]
+            for r in runs]
+    _write_csv(out / "costs.csv", ["cell", "method", "seed", "train_wall_s", "train_cpu_s",
+                                   "team_sizes_wall_s", "team_sizes_cpu_s"], rows)
+    grouped: Dict[Tuple[str, str], List[list]] = defaultdict(list)
+    for row in rows:
+        grouped[(row[0], row[1])].append(row[3:])
+
+    def spread(values: List) -> str:
+        values = sorted(v / 60 for v in values if v != "")
+        return f"{values[0]:.1f} / {statistics.median(values):.1f} / {values[-1]:.1f}" if values else "-"
+
+    lines = ["", "Cost per run in minutes (min / median / max over its runs; a run that trained its solo phase includes it):",
+             "", "| cell | method | runs | training, wall | training, CPU | team sizes, wall |", "|---" * 6 + "|"]
+    for (cell, method), costs in sorted(grouped.items()):
+        train_wall, train_cpu, sizes_wall, _ = zip(*costs)
+        lines.append(f"| {cell} | {method} | {len(costs)} | {spread(train_wall)} | {spread(train_cpu)} | {spread(sizes_wall)} |")
+    return lines
+
+
 def aggregate(figure: str, runs_folder: Path, out: Path) -> Path:
     """Writes the figure folder; returns its ``table.md``."""
     runs = finished_runs(runs_folder, figure)
@@ -287,6 +313,7 @@ def aggregate(figure: str, runs_folder: Path, out: Path) -> Path:
              f"| cell | method | metric | {x} | mean | 95% CI | IQM [95% CI] | seeds | n |", "|---" * 9 + "|"]
     lines += [f"| {c} | {m} | {k} | {x:,} | {mean:.3f} | {ci:.3f} | {iqm:.3f} [{low:.3f}, {high:.3f}] | {s} | {n} |"
               for c, m, k, x, mean, ci, iqm, low, high, s, n in rows]
+    lines += run_costs(runs, out)
     table = out / "table.md"
     table.write_text("\n".join(lines) + "\n")
     return table

@@ -10,7 +10,7 @@ exactly as ``benchmarl.run`` at the chosen ``scale=ci|mini|paper``, then
    (``team_sizes.json``, ``benchmarl_mates.evaluate``), unless done.
 
 ``status.json`` holds the state (running, done, failed with the error), host, pid and the
-wall time of each step; ``python -m benchmarl_mates.reproduce.progress`` reads it. A failed
+wall and CPU time (this process, all its threads) of each step; ``python -m benchmarl_mates.reproduce.progress`` reads it. A failed
 run is recorded and printed, not raised, so the other runs of the sweep go on (the
 launchers stop a sweep at its first exception). Torch runs on ``reproduce.threads`` threads.
 """
@@ -94,7 +94,7 @@ def step(folder: Path, name: str, action) -> bool:
         print(f"[reproduce] {name} done before, skipped: {folder}", flush=True)
         return True
     write_status(folder, state=f"running {name}", started=time.time(), failed_step=None, error=None, traceback=None)
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     try:
         fields = action() or {}
     except Exception as error:
@@ -102,8 +102,8 @@ def step(folder: Path, name: str, action) -> bool:
                      traceback=traceback.format_exc(limit=8))
         print(f"[reproduce] {name} FAILED: {folder}: {type(error).__name__}: {error}", flush=True)
         return False
-    wall = time.perf_counter() - start
-    write_status(folder, state="done", **{f"{name}_done": True, f"{name}_wall_s": wall}, **fields)
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
+    write_status(folder, state="done", **{f"{name}_done": True, f"{name}_wall_s": wall, f"{name}_cpu_s": cpu}, **fields)
     print(f"[reproduce] {name} done in {wall:.0f} s: {folder}", flush=True)
     return True
 

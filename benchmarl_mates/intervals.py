@@ -1,4 +1,4 @@
-"""Summaries of held-out episodes, from scipy.
+"""Intervals of held-out episodes, from scipy.
 
 - ``mean_ci95(values)``: the paper's mean and 95% Student-t interval over episodes.
 - ``iqm_ci95(by_seed)``: what RL researchers compare methods across seeds with (Agarwal

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.stats import trim_mean
 
-from benchmarl_mates.statistics import iqm_ci95, mean_ci95
+from benchmarl_mates.intervals import iqm_ci95, mean_ci95
 
 
 def test_mean_ci95_is_student_t():
