@@ -8,6 +8,8 @@ defaults:
   - scale: ci
   # what a scale sets for one algorithm only (scale_for/<scale>/<algorithm>.yaml, if any)
   - optional scale_for: ${scale}/${algorithm}
+  # what a scale sets for one task only (scale_for_task/<scale>/<task>.yaml, if any)
+  - optional scale_for_task: ${scale}/${task}
   # the sweeps vary the algorithm and the task (Hydra composes a sweep once without its
   # swept values, and the method hooks need an algorithm, task.n_agents=8 a task): IPPO,
   # the paper's main algorithm, and Navigation when none is given

@@ -9,7 +9,8 @@
 #                           default: ci and paper all three; mini vmas/navigation
 #                           (the cells are algorithms x VMAS tasks, and IPPO x POGEMA)
 #   --team N                training team of the VMAS cells; default 8, the paper's
-#                           (BenchMARL's Navigation default is 3; POGEMA keeps its 64)
+#                           (BenchMARL's Navigation default is 3; POGEMA keeps its 64, but
+#                           at mini: conf/scale_for_task/mini/pogema/lifelong.yaml)
 #   --launcher joblib|submitit_local|mates_slurm   default joblib
 #   --jobs N                parallel jobs (joblib); default 2 (1 on one core)
 #   --out DIR               default reproduce/results

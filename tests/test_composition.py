@@ -90,3 +90,19 @@ def test_the_mini_scale_of_an_isac_cell_is_its_own(model):
     assert isac.experiment.lr == ippo.experiment.lr == 5e-4
     assert isac.solo.experiment.max_n_frames == ippo.solo.experiment.max_n_frames == 240_000
     assert isac.experiment.max_n_frames == 60_000
+
+
+@pytest.mark.parametrize("model", ["mates", "layers/pogema_resnet"])
+def test_the_mini_scale_of_the_pogema_cell_is_its_own(model):
+    def config(task, *more):
+        return compose_config(["scale=mini", "algorithm=ippo", f"task={task}", f"model={model}", *more],
+                              config_name="reproduce")
+
+    pogema, navigation = config("pogema/lifelong"), config("vmas/navigation")
+    # what 2 cores can train: 4 agents on 12 x 12 maps, small batches, evaluated at 2-16 agents
+    assert (pogema.task.num_agents, pogema.task.size, pogema.task.episode_length) == (4, 12, 64)
+    assert pogema.experiment.max_n_frames == 7_500 and pogema.experiment.on_policy_collected_frames_per_batch == 1_500
+    assert pogema.solo.experiment.max_n_frames == 30_000 and list(pogema.reproduce.team_sizes) == [2, 4, 8, 12, 16]
+    # the VMAS cells keep the mini scale, and a command-line override still wins
+    assert navigation.experiment.max_n_frames == 60_000 and navigation.reproduce.team_sizes is None
+    assert config("pogema/lifelong", "task.num_agents=64").task.num_agents == 64

@@ -93,4 +93,4 @@ def test_a_run_with_overrides_beyond_its_place_is_labelled_as_a_variant(tmp_path
     assert default.cell == "IPPO vmas/navigation" and default.method == "MATES"
     # another budget is another cell, named with its frames; how often it evaluates names nothing
     longer = run("model=mates", "seed=0", "experiment.max_n_frames=600000", "experiment.evaluation_interval=60000")
-    assert longer.cell == "IPPO vmas/navigation, 600k frames" and longer.method == "MATES" and not longer.is_try
+    assert longer.cell == "IPPO vmas/navigation, 600,000 frames" and longer.method == "MATES" and not longer.is_try

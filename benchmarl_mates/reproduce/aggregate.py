@@ -76,7 +76,7 @@ class Run:
         #: a try: overrides beyond the run's cell, budget, method, adapter start and seed
         self.is_try = bool(beyond)
         frames = overrides.get("experiment.max_n_frames")
-        self.budget = f", {int(frames) // 1000:,}k frames" if frames else ""
+        self.budget = f", {int(frames):,} frames" if frames else ""
         self.experiment = Path(self.status["experiment"])
 
     @property
