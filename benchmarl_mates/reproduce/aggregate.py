@@ -136,9 +136,11 @@ def _plot(out: Path, title: str, panels: Dict[Tuple[str, str], Dict[str, List[Tu
     legend_width = 3.5  # inches to the right of the panels, for the one legend
     figure, axes = plt.subplots(len(metrics), len(cells), figsize=(5 * len(cells) + legend_width, 3.4 * len(metrics) + 0.4),
                                 squeeze=False)
-    # one colour per method in every panel (tab20: the default cycle repeats after 10)
+    # one colour per method in every panel: tab10's ten distinct ones, tab20 (whose neighbours
+    # are light and dark shades of one hue) only for more methods than that
     methods = sorted({m for group in (*panels.values(), *flat.values()) for m in group})
-    colour = {method: plt.get_cmap("tab20")(i % 20) for i, method in enumerate(methods)}
+    palette = plt.get_cmap("tab10" if len(methods) <= 10 else "tab20")
+    colour = {method: palette(i % palette.N) for i, method in enumerate(methods)}
     for row, metric in enumerate(metrics):
         for column, cell in enumerate(cells):
             axis = axes[row][column]
