@@ -42,8 +42,8 @@ from benchmarl_mates.algorithms.common import PREREQUISITES_FILE
 from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
 from benchmarl_mates.compose import compose_config, experiment_from_overrides
-from benchmarl_mates.metrics import held_out_metrics
 from benchmarl_mates.intervals import mean_ci95
+from benchmarl_mates.metrics import held_out_metrics
 from benchmarl_mates.tasks.registry import profile_of
 
 #: overrides an evaluation replaces: team size, folders, loggers, prerequisite checkpoints

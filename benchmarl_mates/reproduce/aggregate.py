@@ -28,9 +28,9 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 from omegaconf import OmegaConf
 
+from benchmarl_mates.intervals import iqm_ci95, mean_ci95
 from benchmarl_mates.methods import CLASSIC_VMAS, METHODS
 from benchmarl_mates.reproduce.job import read_status
-from benchmarl_mates.intervals import iqm_ci95, mean_ci95
 from benchmarl_mates.tasks.registry import profile_of
 
 #: model choice -> the paper's method name
@@ -278,11 +278,9 @@ def run_costs(runs: List[Run], out: Path) -> List[str]:
     """``costs.csv`` (each run's wall and CPU seconds of training and of the team-size
     evaluation, as its ``status.json`` records them; CPU blank where not recorded) and the
     table.md lines: per cell and method, min / median / max over its runs."""
-    steps = ("train", "team_sizes")
-    rows = [[r.cell, r.method, r.seed, *(r.status.get(f"{step}_{kind}_s", "") for step in steps for kind in ("wall", "cpu"))]
-            for r in runs]
-    _write_csv(out / "costs.csv", ["cell", "method", "seed", "train_wall_s", "train_cpu_s",
-                                   "team_sizes_wall_s", "team_sizes_cpu_s"], rows)
+    fields = [f"{step}_{kind}_s" for step in ("train", "team_sizes") for kind in ("wall", "cpu")]
+    rows = [[r.cell, r.method, r.seed, *(r.status.get(field, "") for field in fields)] for r in runs]
+    _write_csv(out / "costs.csv", ["cell", "method", "seed", *fields], rows)
     grouped: Dict[Tuple[str, str], List[list]] = defaultdict(list)
     for row in rows:
         grouped[(row[0], row[1])].append(row[3:])

@@ -10,9 +10,10 @@ exactly as ``benchmarl.run`` at the chosen ``scale=ci|mini|paper``, then
    (``team_sizes.json``, ``benchmarl_mates.evaluate``), unless done.
 
 ``status.json`` holds the state (running, done, failed with the error), host, pid and the
-wall and CPU time (this process, all its threads) of each step; ``python -m benchmarl_mates.reproduce.progress`` reads it. A failed
-run is recorded and printed, not raised, so the other runs of the sweep go on (the
-launchers stop a sweep at its first exception). Torch runs on ``reproduce.threads`` threads.
+wall and CPU time (this process, all its threads) of each step; ``python -m
+benchmarl_mates.reproduce.progress`` reads it. A failed run is recorded and printed, not
+raised, so the other runs of the sweep go on (the launchers stop a sweep at its first
+exception). Torch runs on ``reproduce.threads`` threads.
 """
 from __future__ import annotations
 
