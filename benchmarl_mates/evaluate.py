@@ -120,12 +120,16 @@ def latest_checkpoint(source: Path) -> Path:
 def run_overrides(folder: Path) -> Tuple[List[str], str]:
     """The Hydra overrides and primary config name of the run of experiment folder
     ``folder`` (``.hydra`` up to 3 levels above it), with the prerequisite checkpoints it
-    used (its ``prerequisites.json``)."""
+    used (its ``prerequisites.json``); the algorithm and task as the run composed them."""
     for parent in [folder, *folder.parents][:4]:
         recorded = parent / ".hydra" / "overrides.yaml"
         if recorded.is_file():
             overrides = [o for o in OmegaConf.load(recorded) if not _REPLACED.match(o)]
-            config_name = OmegaConf.load(parent / ".hydra" / "hydra.yaml").hydra.job.config_name
+            hydra = OmegaConf.load(parent / ".hydra" / "hydra.yaml").hydra
+            config_name = hydra.job.config_name
+            # a run launched on its config's default algorithm or task: named as it composed them
+            overrides += [f"{group}={hydra.runtime.choices[group]}" for group in ("algorithm", "task")
+                          if not any(o.startswith(f"{group}=") for o in overrides)]
             break
     else:
         raise FileNotFoundError(

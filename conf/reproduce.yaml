@@ -28,6 +28,10 @@ reproduce:
   # 1 (a run sharing 2 cores with three others took 122-136 s per iteration at default
   # threads, 14-20 s at one thread)
   threads: 1
+  # a checkpoint every N frames of the run (rounded up to whole batches; 0: none before
+  # the end); a rerun of a killed job resumes from the newest, so at most N frames are
+  # lost. Only the newest is kept (ISAC's hold the replay buffer)
+  checkpoint_frames: 60_000
   # held-out episodes per team size; team sizes (null: the task's, as in Fig. 3 and 4)
   episodes: 30
   team_sizes: null
@@ -47,6 +51,7 @@ hydra:
           - reproduce.figure
           - reproduce.out
           - reproduce.threads
+          - reproduce.checkpoint_frames
           - reproduce.episodes
           - reproduce.team_sizes
           - scale

@@ -5,7 +5,10 @@ exactly as ``benchmarl.run`` at the chosen ``scale=ci|mini|paper``, then
 
 1. trains the run in its folder ``<reproduce.out>/runs/<scale>/<overrides>/`` with the task's
    metric callbacks (a method with nothing to train, Solo or Random policy, is evaluated
-   once instead), unless the folder's ``status.json`` says it finished;
+   once instead), unless the folder's ``status.json`` says it finished. It checkpoints
+   every ``reproduce.checkpoint_frames`` frames (rounded up to whole batches; only the
+   newest checkpoint is kept), and a rerun of a killed job resumes from that checkpoint
+   (``reproduce/resume.py``);
 2. for ``reproduce.figure=fig3|fig4``: evaluates the final policy at each team size
    (``team_sizes.json``, ``benchmarl_mates.evaluate``), unless done.
 
@@ -23,17 +26,30 @@ import socket
 import time
 import traceback
 from pathlib import Path
-from typing import Any, Dict
+from typing import Any, Dict, Optional
 
 import hydra
 import torch
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
-from benchmarl.hydra_config import load_experiment_from_hydra
+from benchmarl.hydra_config import (
+    load_algorithm_config_from_hydra,
+    load_experiment_config_from_hydra,
+    load_model_config_from_hydra,
+    load_task_config_from_hydra,
+)
 
 from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.evaluate import evaluate_team_sizes, latest_checkpoint, run_overrides, write_results
+from benchmarl_mates.option_checks import check_option
+from benchmarl_mates.reproduce.resume import (
+    checkpoint_frames,
+    checkpoint_interval,
+    resume_point,
+    ResumableExperiment,
+    ResumedState,
+)
 from benchmarl_mates.tasks.registry import profile_of
 
 STATUS_FILE = "status.json"
@@ -55,17 +71,45 @@ def write_status(folder: Path, **changes: Any) -> Dict[str, Any]:
     return status
 
 
+def resumable_experiment(cfg: DictConfig, task: str, restore: Optional[Path]) -> ResumableExperiment:
+    """The run's experiment, as ``benchmarl.run`` builds it, checkpointing every
+    ``reproduce.checkpoint_frames`` frames, restored from ``restore`` if given."""
+    every = cfg.reproduce.checkpoint_frames
+    check_option("reproduce.checkpoint_frames", every, "frames")
+    algorithm_config = load_algorithm_config_from_hydra(cfg.algorithm)
+    config = load_experiment_config_from_hydra(cfg.experiment)
+    config.checkpoint_interval = checkpoint_interval(every, config.collected_frames_per_batch(algorithm_config.on_policy()))
+    config.restore_file = None if restore is None else str(restore)
+    return ResumableExperiment(
+        task=load_task_config_from_hydra(cfg.task, task),
+        algorithm_config=algorithm_config,
+        model_config=load_model_config_from_hydra(cfg.model),
+        critic_model_config=load_model_config_from_hydra(cfg.critic_model),
+        seed=cfg.seed,
+        config=config,
+        callbacks=[*profile_of(task).callbacks(), ResumedState()],
+    )
+
+
 def train(cfg: DictConfig, folder: Path) -> Dict[str, Any]:
-    """Trains (or, with nothing to train, evaluates once) the run; returns status fields."""
+    """Trains (or, with nothing to train, evaluates once) the run, resuming from its newest
+    checkpoint if a killed attempt left one; returns status fields."""
     task = HydraConfig.get().runtime.choices.task
-    experiment = load_experiment_from_hydra(cfg, task_name=task, callbacks=profile_of(task).callbacks())
+    restore = resume_point(folder)
+    if restore is not None:
+        print(f"[reproduce] resuming from {restore} ({checkpoint_frames(restore):,} frames)", flush=True)
+        resumed = [*read_status(folder).get("resumed_from", []), {"checkpoint": str(restore), "at": time.time()}]
+        write_status(folder, resumed_from=resumed)
+    experiment = resumable_experiment(cfg, task, restore)
     trains = any(experiment.optimizers[group] for group in experiment.group_map)
     if trains:
         experiment.run()
     else:
         experiment.evaluate()
     experiment.close()
-    return {"trained": trains, "frames": experiment.total_frames, "experiment": str(experiment.folder_name)}
+    # BenchMARL's total_time: the iterations' seconds over every attempt of a resumed run
+    return {"trained": trains, "frames": experiment.total_frames, "experiment": str(experiment.folder_name),
+            "iterations_s": experiment.total_time}
 
 
 def team_sizes(cfg: DictConfig, folder: Path) -> None:

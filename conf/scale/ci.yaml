@@ -9,3 +9,4 @@ reproduce:
   scale: ci
   episodes: 2
   team_sizes: [2, 4]
+  checkpoint_frames: 600  # every batch: the resume path runs in the tests

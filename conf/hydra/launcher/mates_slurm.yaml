@@ -11,3 +11,6 @@ cpus_per_task: 8
 gpus_per_node: 1
 mem_gb: 32
 array_parallelism: 64
+# a job past timeout_min (or preempted) is requeued up to this many times and resumes from
+# its newest checkpoint (reproduce.checkpoint_frames), losing at most that many frames
+max_num_timeout: 5
