@@ -106,3 +106,26 @@ def test_the_mini_scale_of_the_pogema_cell_is_its_own(model):
     # the VMAS cells keep the mini scale, and a command-line override still wins
     assert navigation.experiment.max_n_frames == 60_000 and navigation.reproduce.team_sizes is None
     assert config("pogema/lifelong", "task.num_agents=64").task.num_agents == 64
+
+
+@pytest.mark.parametrize("task", ["vmas/navigation", "vmas/discovery_lidar"])
+def test_the_long_scale_is_the_mini_scale_at_ten_times_the_frames_from_the_same_solo_runs(task):
+    def config(scale, algorithm="ippo", run_task=task):
+        return compose_config([f"scale={scale}", f"algorithm={algorithm}", f"task={run_task}", "model=mates"],
+                              config_name="reproduce")
+
+    long, mini = config("long"), config("mini")
+    assert long.experiment.max_n_frames == 600_000 and long.experiment.evaluation_interval == 60_000
+    assert long.experiment.on_policy_n_envs_per_worker == long.experiment.off_policy_n_envs_per_worker == 60
+    assert long.experiment.lr == mini.experiment.lr and long.reproduce.scale == "long"
+    # the solo phase is the mini scale's run: its settings as mini composes them
+    assert long.solo.experiment.max_n_frames == 240_000
+    assert long.solo.experiment.on_policy_n_envs_per_worker == mini.experiment.on_policy_n_envs_per_worker == 10
+    assert long.solo.experiment.evaluation_interval == mini.experiment.evaluation_interval
+    isac = config("long", "isac")
+    assert isac.algorithm.alpha_init == 0.01 and isac.solo.select == "best"
+    assert isac.experiment.off_policy_n_optimizer_steps == 200 and isac.experiment.max_n_frames == 600_000
+    pogema = config("long", run_task="pogema/lifelong")
+    assert (pogema.task.num_agents, pogema.task.size) == (4, 12)
+    assert pogema.experiment.max_n_frames == 30_000 and pogema.experiment.on_policy_n_envs_per_worker == 10
+    assert pogema.solo.experiment.max_n_frames == 30_000 and pogema.reproduce.checkpoint_frames == 6_000

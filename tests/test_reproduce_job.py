@@ -70,10 +70,11 @@ def test_aggregate_pools_seeds_into_the_table_and_figure(tmp_path):
 def test_a_run_with_overrides_beyond_its_place_is_labelled_as_a_variant(tmp_path):
     from benchmarl_mates.reproduce.aggregate import Run
 
-    def run(*overrides, placed=("algorithm=ippo", "task=vmas/navigation")):
+    def run(*overrides, placed=("algorithm=ippo", "task=vmas/navigation"), scale="mini"):
         folder = tmp_path / str(len(list(tmp_path.iterdir())))
         (folder / ".hydra").mkdir(parents=True)
-        given = ["scale=mini", "reproduce.figure=fig3", "reproduce.threads=1", *placed, "task.n_agents=8", *overrides]
+        given = [f"scale={scale}", "reproduce.figure=fig3", "reproduce.threads=1", *placed, "task.n_agents=8", *overrides]
+        (folder / ".hydra" / "config.yaml").write_text(json.dumps({"experiment": {"max_n_frames": 600_000}}))
         (folder / ".hydra" / "overrides.yaml").write_text("".join(f"- {o}\n" for o in given))
         # what Hydra records the run composed: the given choices, else the config's defaults
         choices = {"algorithm": "ippo", "task": "vmas/navigation", **dict(o.split("=", 1) for o in given if o.split("=")[0] in ("algorithm", "task", "model"))}
@@ -94,3 +95,6 @@ def test_a_run_with_overrides_beyond_its_place_is_labelled_as_a_variant(tmp_path
     # another budget is another cell, named with its frames; how often it evaluates names nothing
     longer = run("model=mates", "seed=0", "experiment.max_n_frames=600000", "experiment.evaluation_interval=60000")
     assert longer.cell == "IPPO vmas/navigation, 600,000 frames" and longer.method == "MATES" and not longer.is_try
+    # a scale beyond ci and mini names its cells with the frames it composed
+    assert run("model=mates", "seed=0", scale="long").cell == "IPPO vmas/navigation, 600,000 frames"
+    assert run("model=mates", "seed=0").cell == "IPPO vmas/navigation"

@@ -14,7 +14,8 @@ Episodes of all seeds are pooled: mean and Student-t 95% CI over seeds x episode
 the paper reports; beside it the IQM with a 95% bootstrap interval stratified by seed
 (``benchmarl_mates.intervals``). Cells are (algorithm, task) as in the paper, one subplot
 each; a run trained for another number of frames than its scale's
-(``experiment.max_n_frames=``) is a cell of its own, named with its budget.
+(``experiment.max_n_frames=``) is a cell of its own, named with its budget, as is every
+cell of a scale other than ``ci`` and ``mini`` (``scale=long``).
 """
 from __future__ import annotations
 
@@ -51,6 +52,9 @@ FIGURE_METHODS = {
 #: overrides that place a run in its figure (its cell, method and seed); any other one,
 #: e.g. a try of reproduce/tries.sh, names a variant of the method
 PLACING = ("scale", "algorithm", "task", "model", "model.adapter_init", "seed")
+#: the scales whose budget a cell's name leaves out (the results' first cells); another
+#: scale's cells are named with their frames, as a run given experiment.max_n_frames is
+UNNAMED_SCALES = ("ci", "mini")
 #: overrides of the budget: the frames name the cell; how often it is evaluated names nothing
 BUDGET = ("experiment.max_n_frames", "experiment.evaluation_interval")
 
@@ -76,6 +80,8 @@ class Run:
         #: a try: overrides beyond the run's cell, budget, method, adapter start and seed
         self.is_try = bool(beyond)
         frames = overrides.get("experiment.max_n_frames")
+        if frames is None and overrides.get("scale") not in UNNAMED_SCALES:
+            frames = OmegaConf.load(folder / ".hydra" / "config.yaml").experiment.max_n_frames
         self.budget = f", {int(frames):,} frames" if frames else ""
         self.experiment = Path(self.status["experiment"])
 
