@@ -11,13 +11,14 @@ def register() -> None:
     from benchmarl.environments import _task_class_registry, task_config_registry
     from benchmarl.models import model_config_registry
 
-    from benchmarl_mates.algorithms.ippo import MatesIppoConfig
-    from benchmarl_mates.algorithms.isac import MatesIsacConfig
+    from benchmarl_mates.algorithms.variants import MATES_CONFIGS
     from benchmarl_mates.algorithms.pegmarl import PegMarlIppoConfig, PegMarlIsacConfig
     from benchmarl_mates.algorithms.r2bc import R2bcIppoConfig, R2bcIsacConfig
-    from benchmarl_mates.methods import METHODS, RunSchema, actor_node, critic_node, variant_node
+    from benchmarl_mates.methods import ALL_ALGORITHMS, METHODS, RunSchema, actor_node, critic_node, variant_node
     from benchmarl_mates.models import package_model_configs
+    from benchmarl_mates.tasks.plugins import load_task_plugins
     from benchmarl_mates.tasks.pogema.task import PogemaLifelongTaskConfig, PogemaTask
+    from benchmarl_mates.tasks.registry import PROFILES
     from benchmarl_mates.tasks.vmas import DiscoveryLidarTaskConfig, MatesVmasTask
 
     model_config_registry.update({c.registry_name: c for c in package_model_configs()})
@@ -29,8 +30,8 @@ def register() -> None:
     )
 
     store = ConfigStore.instance()
-    store.store(name="mates_ippo_config", group="algorithm", node=MatesIppoConfig)
-    store.store(name="mates_isac_config", group="algorithm", node=MatesIsacConfig)
+    for name, config in MATES_CONFIGS.items():
+        store.store(name=f"mates_{name}_config", group="algorithm", node=config)
     store.store(name="pegmarl_ippo_config", group="algorithm", node=PegMarlIppoConfig)
     store.store(name="pegmarl_isac_config", group="algorithm", node=PegMarlIsacConfig)
     store.store(name="r2bc_ippo_config", group="algorithm", node=R2bcIppoConfig)
@@ -38,13 +39,20 @@ def register() -> None:
     store.store(name="vmas_discovery_lidar_config", group="task", node=DiscoveryLidarTaskConfig)
     store.store(name="pogema_lifelong_config", group="task", node=PogemaLifelongTaskConfig)
     store.store(name="mates_run_schema", node=RunSchema, package="_global_")
+    # a user's own tasks, from their packages' benchmarl_mates.tasks entry points
+    for plugin in load_task_plugins(task_config_registry):
+        task_config_registry[plugin.name] = plugin.task
+        PROFILES[plugin.name] = plugin.profile
+        environment, task = plugin.name.split("/")
+        store.store(name=task, group=f"task/{environment}", node=dict(plugin.defaults))
     for config in package_model_configs():
         if not config.has_own_yaml():
             store.store(name=config.registry_name, group="model/layers", node=config.layers_node())
     for name, method in METHODS.items():
         if not name.startswith("layers/"):
             store.store(name=name, group="model", node=actor_node(name, method))
-            store.store(name=name, group="model/critic_for", node=critic_node(method))
+            for algorithm in ALL_ALGORITHMS:  # every one, so that an unsupported one is named, not missed
+                store.store(name=algorithm, group=f"model/critic_for/{name}", node=critic_node(method, algorithm))
         for algorithm in method.algorithms:
             store.store(
                 name=algorithm,

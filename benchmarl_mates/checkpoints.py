@@ -2,8 +2,10 @@
 
 A BenchMARL checkpoint (``checkpoints/checkpoint_<frames>.pt``) stores, per agent group,
 the loss module's state dict: ``loss_<group>`` with the actor under
-``actor_network_params.*`` and the critic under ``critic_network_params.*`` (IPPO) or
-``qvalue_network_params.*`` (SAC-style, one slot per Q-network on a leading dim).
+``actor_network_params.*`` and the critic under ``critic_network_params.*`` (PPO),
+``qvalue_network_params.*`` (SAC, one slot per Q-network on a leading dim) or
+``value_network_params.*`` (DDPG); a Q-value policy (IQL; VDN, QMIX) is DQN's
+``value_network_params.*`` or the mixer loss' ``local_value_network_params.*``.
 Tensors are matched to the receiving parameters by name suffix, so the wrapping modules
 around the network (probabilistic actor, extractors) do not matter.
 
@@ -21,7 +23,9 @@ import torch
 
 #: Where each network of an experiment lives inside its loss state dict.
 NETWORK_PREFIXES = {
-    "actor": ("actor_network_params.",),
+    # the policy: an actor, or the Q-network of DQN (IQL) or of a mixer's loss (VDN, QMIX)
+    "actor": ("actor_network_params.", "value_network_params.", "local_value_network_params."),
+    # PPO's state-value network, SAC's Q-networks, DDPG's Q-network
     "critic": ("critic_network_params.", "qvalue_network_params.", "value_network_params."),
 }
 
@@ -101,9 +105,11 @@ def network_state(
 
 
 def critic_kind(checkpoint: str | Path, group: str) -> str:
-    """``"qvalue"`` if the checkpoint's critic is Q-networks (SAC-style), else ``"value"``."""
+    """``"qvalue"`` if the checkpoint's critic is Q-networks (SAC's stacked ones, DDPG's
+    one), else ``"value"`` (PPO's state-value network)."""
     state = load_checkpoint(checkpoint).get(f"loss_{group}", {})
-    return "qvalue" if any(k.startswith("qvalue_network_params.") for k in state) else "value"
+    q_prefixes = ("qvalue_network_params.", "value_network_params.")
+    return "qvalue" if any(k.startswith(q_prefixes) for k in state) else "value"
 
 
 def agents_held(checkpoint: str | Path, group: str) -> Optional[int]:

@@ -1,7 +1,9 @@
-"""Hydra job callback that checks the task config before BenchMARL builds the environment.
+"""Hydra job callback that checks the method, the algorithm and the task config before
+BenchMARL builds the environment.
 
 BenchMARL builds the environment first thing in ``Experiment``, before any model or
-algorithm code runs, so a team size of 0 would otherwise stop in a bare VMAS assertion.
+algorithm code runs, so a team size of 0 would otherwise stop in a bare VMAS assertion,
+and a method under an algorithm it has no meaning for in a model's error.
 """
 from __future__ import annotations
 
@@ -10,14 +12,16 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
+from benchmarl_mates.methods import check_method_algorithm
 from benchmarl_mates.tasks.registry import check_task_config
 
 
 def check_job_task(config: DictConfig) -> None:
-    """The task's profile check on ``task.*`` of a job config (with its ``hydra`` node)."""
-    check_task_config(
-        config.hydra.runtime.choices.task, OmegaConf.to_container(config.task, resolve=True)
-    )
+    """The method under the algorithm, then the task's profile check on ``task.*``, of a
+    job config (with its ``hydra`` node)."""
+    choices = config.hydra.runtime.choices
+    check_method_algorithm(choices.model, choices.algorithm)
+    check_task_config(choices.task, OmegaConf.to_container(config.task, resolve=True))
 
 
 class TaskConfigCheck(Callback):

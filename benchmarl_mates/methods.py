@@ -4,11 +4,15 @@ Adding a method: its model module in ``models/`` (if it needs a new model) and o
 in :data:`METHODS`; everything else is generated from that line.
 
 ``register()`` stores, for every method, the Hydra nodes ``model/<method>`` (the actor: its
-model's ``layers/<actor>`` node plus its options, bringing ``critic_for/<method>`` and the
-runnable default experiment ``experiment/mates.yaml``), ``model/critic_for/<method>`` (the
-critic), and for every algorithm ``mates_variant/<method>/<algorithm>``, which the primary
-config includes (``conf/config.yaml``): this package's algorithm class (which prepares the
-models and keeps frozen tensors out of the optimizers) and the method's settings nodes.
+model's ``layers/<actor>`` node plus its options, bringing ``critic_for/<method>/<algorithm>``
+and the runnable default experiment ``experiment/mates.yaml``), ``model/critic_for/<method>/
+<algorithm>`` (the critic under that algorithm: the method's own where the algorithm's
+critic is decentralised, BenchMARL's ``layers/mlp`` from scratch where it is centralised or
+where the policy is the Q-network), and for every algorithm the method runs under
+``mates_variant/<method>/<algorithm>``, which the primary config includes
+(``conf/config.yaml``): this package's algorithm class (which prepares the models and keeps
+frozen tensors out of the optimizers), the method's settings nodes and, where the policy is
+the Q-network (IQL, VDN, QMIX), the critic's value-head option on it.
 """
 from __future__ import annotations
 
@@ -16,6 +20,18 @@ from dataclasses import dataclass, field
 from typing import Any, Dict, Mapping, Optional, Tuple
 
 from omegaconf import MISSING
+
+from benchmarl_mates.algorithms.common import CENTRALISED_CRITIC, NO_CRITIC
+from benchmarl_mates.algorithms.variants import ENTRIES
+
+#: every BenchMARL algorithm with a decentralised actor (algorithms/variants.py)
+ALL_ALGORITHMS: Tuple[str, ...] = tuple(ENTRIES)
+#: those with a solo value head, the critic's (decentralised critics) or the Q-network's
+#: (Q-value policies): MATES-NH means something there; a centralised critic trains from scratch
+SOLO_HEAD_ALGORITHMS: Tuple[str, ...] = tuple(n for n, e in ENTRIES.items() if e.facts.critic != CENTRALISED_CRITIC)
+#: the critic every method has where the algorithm's is centralised (or is never built):
+#: BenchMARL's own, trained from scratch
+PLAIN_CRITIC = "layers/mlp"
 
 
 @dataclass
@@ -41,8 +57,9 @@ MATES_CRITIC = follows_actor("adapter_init", "adapter_input_norm", "lr", "check_
 class Method:
     """``label``: the paper's name of the method (figures, Table I); ``actor``, ``critic``:
     the registered models they are (``model=layers/<name>``), with the options
-    ``actor_options`` and ``critic_options`` set on them; ``algorithms``: BenchMARL's names;
-    ``algorithm``: the algorithm classes' prefix (``<algorithm>_<ippo|isac>_config``);
+    ``actor_options`` and ``critic_options`` set on them; ``algorithms``: BenchMARL's names
+    of those it runs under; ``algorithm``: the algorithm classes' prefix
+    (``<algorithm>_<ippo|isac|...>_config``);
     ``settings``: the settings nodes the algorithm reads. A method named ``layers/<model>``
     is that model itself (its node brings its critic)."""
 
@@ -51,7 +68,7 @@ class Method:
     critic: str = ""
     actor_options: Mapping[str, Any] = field(default_factory=dict)
     critic_options: Mapping[str, Any] = field(default_factory=dict)
-    algorithms: Tuple[str, ...] = ("ippo", "isac")
+    algorithms: Tuple[str, ...] = ALL_ALGORITHMS
     algorithm: str = "mates"
     settings: Tuple[str, ...] = ("solo",)
 
@@ -64,7 +81,10 @@ METHODS: Dict[str, Method] = {
     # V_solo(C_V(o)) (ISAC: Q_solo(C_Q(o, a))) has its own adapter and trains its value head
     "mates": Method("MATES", "mates", "mates", critic_options={"train_head": True, **MATES_CRITIC}),
     # MATES with the critic's value head frozen too
-    "mates_nh": Method("MATES-NH", "mates", "mates", critic_options={"train_head": False, **MATES_CRITIC}),
+    "mates_nh": Method(
+        "MATES-NH", "mates", "mates", critic_options={"train_head": False, **MATES_CRITIC},
+        algorithms=SOLO_HEAD_ALGORITHMS,
+    ),
     # the paper's Solo: the frozen solo networks, N_i shown as the single-agent counterpart shows it
     "solo": Method("Solo", "frozen_backbone", "frozen_backbone", HIDE_NEIGHBOURS, HIDE_NEIGHBOURS),
     # Solo reading the real N_i through the solo network's never-trained weights for it
@@ -85,13 +105,13 @@ METHODS: Dict[str, Method] = {
     # the Classic MARL networks with PegMARL's shaped rewards
     "pegmarl": Method(
         "PegMARL", "finetune", "finetune", FROM_SCRATCH, {**FROM_SCRATCH, **follows_actor("lr")},
-        algorithm="pegmarl", settings=("solo", "pegmarl"),
+        algorithms=("ippo", "isac"), algorithm="pegmarl", settings=("solo", "pegmarl"),
     ),
     # a fresh Classic MARL actor cloned from the round-robin expert's labels; BenchMARL
     # composes a critic, which is never built
     "r2bc": Method(
         "R2BC", "finetune", "finetune", FROM_SCRATCH, FROM_SCRATCH,
-        algorithm="r2bc", settings=("expert", "r2bc"),
+        algorithms=("ippo", "isac"), algorithm="r2bc", settings=("expert", "r2bc"),
     ),
 }
 #: the model choice of Classic MARL on the VMAS tasks: BenchMARL's own, no entry above
@@ -104,28 +124,52 @@ def model_level_methods() -> Dict[str, Method]:
     return {n: m for n, m in METHODS.items() if m.algorithm == "mates" and not n.startswith("layers/")}
 
 
+def check_method_algorithm(model: str, algorithm: str) -> None:
+    """Refuses ``model=<method>`` under an algorithm it does not run under, naming those it does."""
+    method = METHODS.get(model)
+    if method is None or model.startswith("layers/") or algorithm in method.algorithms:
+        return
+    if model == "mates_nh" and algorithm in ENTRIES:
+        why = (f"MATES-NH differs from MATES only in the solo critic's value head, and under "
+               f"{algorithm} the critic is BenchMARL's centralised one, trained from scratch: use model=mates")
+    elif algorithm in ENTRIES:
+        why = f"{method.label} is the paper's baseline under IPPO and ISAC only"
+    else:
+        why = f"{algorithm} is not one of the algorithms this package adapts ({', '.join(ALL_ALGORITHMS)})"
+    raise ValueError(
+        f"model={model} does not run under algorithm={algorithm}: {why}. It runs under "
+        f"algorithm={'|'.join(method.algorithms)}."
+    )
+
+
 def actor_node(name: str, method: Method) -> dict:
     """The ``model/<name>`` node: the actor's model, its options, its critic and experiment."""
     return {
         "defaults": [
             f"layers/{method.actor}@_here_",
             "_self_",
-            {"override /model@_global_.critic_model": f"critic_for/{name}"},
+            {"override /model@_global_.critic_model": f"critic_for/{name}/${{algorithm}}"},
             {"override /experiment@_global_.experiment": "mates"},
         ],
         **method.actor_options,
     }
 
 
-def critic_node(method: Method) -> dict:
-    """The ``model/critic_for/<name>`` node: the critic's model and its options."""
+def critic_node(method: Method, algorithm: str) -> dict:
+    """The ``model/critic_for/<name>/<algorithm>`` node: the critic's model and its options
+    under ``algorithm`` (BenchMARL's own critic where it is not the solo critic)."""
+    if algorithm in ENTRIES and ENTRIES[algorithm].facts.critic in (CENTRALISED_CRITIC, NO_CRITIC):
+        return {"defaults": [f"/model/{PLAIN_CRITIC}@_here_", "_self_"]}
     return {"defaults": [f"/model/layers/{method.critic}@_here_", "_self_"], **method.critic_options}
 
 
 def variant_node(method: Method, algorithm: str) -> dict:
     """The ``mates_variant/<method>/<algorithm>`` node (package ``_global_``): the
     algorithm class and each settings node, copied whole into the algorithm config (a dict
-    there, so that BenchMARL's reload can update it; the algorithm types and checks it)."""
+    there, so that BenchMARL's reload can update it; the algorithm types and checks it);
+    where the policy is the Q-network, the critic's ``train_head`` on it."""
+    q_policy = ENTRIES[algorithm].facts.critic == NO_CRITIC
+    head = {"train_head": method.critic_options["train_head"]} if "train_head" in method.critic_options else {}
     return {
         "defaults": [
             f"/algorithm/{method.algorithm}_{algorithm}_config@algorithm",
@@ -136,4 +180,5 @@ def variant_node(method: Method, algorithm: str) -> dict:
         # the whole node, so that a key it does not have (+pegmarl.<typo>=...) reaches the
         # algorithm, which refuses it (option_checks.settings_from)
         "algorithm": {name: f"${{{name}}}" for name in method.settings},
+        **({"model": head} if q_policy and head else {}),
     }

@@ -59,14 +59,15 @@ def roles(loss):
     return loss_roles(loss)
 
 
-def assert_roles_applied(loss):
-    """Every loss parameter (but SAC's temperature) has a declared role, and is trainable
-    exactly when that role is not frozen; returns the roles."""
+def assert_roles_applied(loss, benchmarl_own=False):
+    """Every loss parameter (but SAC's temperature; with ``benchmarl_own``, BenchMARL's own
+    critic or mixer too) has a declared role, and is trainable exactly when that role is not
+    frozen; returns the roles."""
     from benchmarl_mates.models.roles import FROZEN
 
     declared = roles(loss)
     for name, param in loss.named_parameters():
-        if name.rsplit(".", 1)[-1] == "log_alpha":
+        if name.rsplit(".", 1)[-1] == "log_alpha" or (benchmarl_own and name not in declared):
             continue
         assert name in declared, f"{name} has no role"
         assert param.requires_grad == (declared[name] != FROZEN), f"{name}: {declared[name]}, requires_grad={param.requires_grad}"

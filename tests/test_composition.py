@@ -7,7 +7,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-from benchmarl_mates.algorithms.ippo import MatesIppoConfig
+from benchmarl_mates.algorithms.variants import MatesIppoConfig
 from benchmarl_mates.compose import compose_config
 
 COMMAND = ["algorithm=ippo", "model=mates", "task=vmas/navigation"]

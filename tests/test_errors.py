@@ -96,8 +96,8 @@ BAD_OVERRIDES = {
     "unknown adapter input norm": (["model.adapter_input_norm=batch"], r"model.adapter_input_norm must be one of \('none', 'layer'\), got 'batch'"),
     "unknown solo experiment field": (["+solo.experiment.max_frames=10"], r"solo.experiment has unknown experiment fields \['max_frames'\]"),
     "unknown solo algorithm field": (["+solo.algorithm.entropy=0.1"], r"solo.algorithm has unknown algorithm fields \['entropy'\]: .*\+solo.algorithm.entropy_coef=0.0"),
-    "mappo": (["algorithm=mappo"], r"run under algorithm=ippo or algorithm=isac"),
-    "masac": (["algorithm=masac"], r"run under algorithm=ippo or algorithm=isac"),
+    "MATES-NH with a centralised critic": (["algorithm=mappo", "model=mates_nh"], r"model=mates_nh does not run under algorithm=mappo: .*use model=mates\. It runs under algorithm=ippo\|isac\|iddpg\|iql\|vdn\|qmix\."),
+    "an expert-guided baseline under MASAC": (["algorithm=masac", "model=r2bc"], r"model=r2bc does not run under algorithm=masac: R2BC is the paper's baseline under IPPO and ISAC only"),
     "observe all goals": (["task.observe_all_goals=true"], r"observe_all_goals=True .* no single-agent counterpart"),
     "no agents": (["task.n_agents=0"], r"task.n_agents=0: vmas/navigation needs at least one agent; set task.n_agents to 1"),
     "more agents per goal than agents": (

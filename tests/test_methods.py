@@ -1,6 +1,6 @@
 """Every model-level method of the paper (Fig. 2-4) in every cell it is run in (IPPO:
 POGEMA, Navigation, Discovery; ISAC: Navigation, Discovery), at CI size: what trains,
-what is frozen, and the method's own behaviour."""
+what is frozen, and the method's own behaviour (the other algorithms: test_algorithms.py)."""
 import pytest
 import torch
 from torchrl.envs.utils import ExplorationType, set_exploration_type
@@ -66,8 +66,14 @@ def _adapter_only_count(experiment, algorithm, task):
     return mlp(d, 2 * a) + 2 * mlp(d + a, 1) + 1  # two Q-networks and log-alpha
 
 
-@pytest.mark.parametrize("method", METHODS)
-@pytest.mark.parametrize("algorithm,task", list(CELLS))
+#: the default suite trains MATES in every cell and every method on Navigation with IPPO;
+#: ``-m slow`` the rest of the grid
+DEFAULT_CELLS = {(m, *c) for m in METHODS for c in CELLS if m == "mates" or c == ("ippo", "vmas/navigation")}
+
+
+@pytest.mark.parametrize("method,algorithm,task", [
+    pytest.param(m, *c, marks=() if (m, *c) in DEFAULT_CELLS else pytest.mark.slow) for c in CELLS for m in METHODS
+])
 def test_method_cell_trains_what_it_should(tmp_path, classic_counts, method, algorithm, task, capsys):
     experiment = _build(tmp_path, method, algorithm, task)
     printed = capsys.readouterr().out

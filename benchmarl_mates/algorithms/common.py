@@ -11,17 +11,25 @@ are attached (``benchmarl.run`` passes none).
 
 Frozen: once each loss is built, ``apply_roles`` sets every parameter's ``requires_grad``
 from the role its model declares (``models/roles.py``), ISAC's expanded Q-slots included.
+A policy with nothing to train makes its loss train nothing: its critic (or mixer) and
+SAC's temperature serve only the policy's updates.
 Optimizers: BenchMARL hands every loss parameter to Adam, frozen ones included; these
 algorithms hand over only those with ``requires_grad``, at the model config's ``lr``.
+
+What differs between BenchMARL's algorithms is said once per algorithm, in its
+:class:`LossFacts` (``algorithms/variants.py``).
 """
 from __future__ import annotations
 
 import dataclasses
 import json
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, Iterable, List, Optional, Tuple
 
 import torch
+
+from benchmarl.algorithms import algorithm_config_registry
 
 from benchmarl_mates.accounting import report_parameters
 from benchmarl_mates.atomic_write import write_text_atomically
@@ -30,6 +38,7 @@ from benchmarl_mates.option_checks import check_experiment, settings_from
 from benchmarl_mates.prerequisites.run import algorithm_fields, spec_shapes
 from benchmarl_mates.prerequisites.settings import preserved_random_state, resolve_checkpoint, RunSettings
 from benchmarl_mates.prerequisites.solo import solo_phase
+from benchmarl_mates.tasks.counterpart import check_counterpart
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import PROFILES, profile_of
 from benchmarl_mates.tasks.solo_view import read_solo_view
@@ -62,17 +71,46 @@ def trainable_param_groups(
     return groups
 
 
-class MatesAlgorithm:
-    """Mixin, before a BenchMARL algorithm in the bases: ``class MatesIppo(MatesAlgorithm, Ippo)``.
+#: where the critic of a MATES algorithm comes from (``LossFacts.critic``)
+SOLO_CRITIC = "solo"  # decentralised: the solo critic, frozen behind its own adapters
+CENTRALISED_CRITIC = "centralised"  # BenchMARL's own, from scratch: no solo critic read its input
+NO_CRITIC = "none"  # the policy is the Q-network (a mixer, if any, trains from scratch)
 
-    Subclasses name their actor and critic losses (``actor_loss``, ``critic_loss``), whose
-    optimizers take the actor's and the critic's model ``lr``, and their ``config_class``.
+
+@dataclass(frozen=True)
+class LossFacts:
+    """What MATES needs of a BenchMARL algorithm's losses, said once per algorithm.
+
+    Args:
+        actor_loss: BenchMARL's name of the optimizer that trains the policy (at ``model.lr``).
+        critic_loss: the critic's (at ``critic_model.lr``); ``None`` where the policy is the
+            Q-network.
+        critic: :data:`SOLO_CRITIC`, :data:`CENTRALISED_CRITIC` or :data:`NO_CRITIC`.
+        solo: the algorithm of the solo phase: this one with one agent, named as the
+            independent algorithm it then is (a centralised critic of one agent reads that
+            agent alone; a mixer of one agent's value has nothing to factorise), so its
+            solo runs are that algorithm's, cached once.
+        policy_params: where the loss keeps the policy's parameters (TorchRL's functional
+            copy: ``actor_network_params``; the Q-network of DQN's ``value_network_params``,
+            of QMIX's and VDN's ``local_value_network_params``).
     """
 
     actor_loss: str
-    critic_loss: str
-    #: the MATES algorithm config this class belongs to (for prerequisite runs)
-    config_class: type
+    critic_loss: Optional[str]
+    critic: str
+    solo: str
+    policy_params: str = "actor_network_params"
+
+
+#: BenchMARL algorithm name -> its MATES config class (filled by ``algorithms/variants.py``)
+MATES_CONFIGS: Dict[str, type] = {}
+
+
+class MatesAlgorithm:
+    """Mixin, before a BenchMARL algorithm in the bases (``algorithms/variants.py`` makes
+    one class per algorithm from its :class:`LossFacts`, its ``facts``)."""
+
+    facts: LossFacts
 
     def __init__(self, solo: Dict, **kwargs):
         super().__init__(**kwargs)
@@ -100,11 +138,14 @@ class MatesAlgorithm:
             if config.backbone is None:
                 config.backbone = profile_of(task).solo_network()
         viewing = [c for c in backed if c.needs_solo_view() and c.solo_view is None]
+        loading = [c for c in backed if c.needs_solo_checkpoint()]
+        if (loading or viewing) and task in PROFILES:  # the solo phase and the solo view read it
+            check_counterpart(self.experiment.task, self.group_map, self.observation_spec, self.action_spec,
+                              self.experiment.continuous_actions)
         if viewing:
             view = self.solo_view(task)
             for config in viewing:
                 config.solo_view = view
-        loading = [c for c in backed if c.needs_solo_checkpoint()]
         if loading:
             narrower = all(c.widens_solo_inputs() for c in loading)
             # a checkpoint set on a model config (model.checkpoint=...) is checked like solo.checkpoint
@@ -179,11 +220,17 @@ class MatesAlgorithm:
             settings=self.solo,
         )
 
-    def plain_algorithm_config(self):
-        """This algorithm's config as its MATES base class (``config_class``) with BenchMARL's
-        fields of the run and the MATES-only ones at their defaults (e.g. no critic
-        warm-up): what the prerequisite runs train with."""
-        return self.config_class(**algorithm_fields(self.experiment.algorithm_config), solo={})
+    def plain_algorithm_config(self, algorithm: Optional[str] = None):
+        """This run's BenchMARL algorithm fields as the MATES config of ``algorithm``
+        (default: the solo phase's, ``facts.solo``), the fields that algorithm lacks at its
+        yaml's values and the MATES-only ones at their defaults (e.g. no critic warm-up):
+        what the prerequisite runs train with."""
+        name = algorithm or self.facts.solo
+        base = algorithm_config_registry[name]
+        fields = algorithm_fields(self.experiment.algorithm_config)
+        values = {f.name: fields[f.name] if f.name in fields else getattr(base.get_from_yaml(), f.name)
+                  for f in dataclasses.fields(base)}
+        return MATES_CONFIGS[name](**values, solo={})
 
     def _attach_callbacks(self, callbacks) -> None:
         present = {type(c) for c in self.experiment.callbacks}
@@ -195,13 +242,15 @@ class MatesAlgorithm:
     def _get_loss(self, group: str, policy_for_loss, continuous: bool):
         loss, use_target = super()._get_loss(group, policy_for_loss, continuous)
         apply_roles(loss, loss_roles(loss))
-        return loss, use_target
+        if not any(p.requires_grad for p in getattr(loss, self.facts.policy_params).values(True, True)):
+            loss.requires_grad_(False)  # nothing of the policy trains (Solo, Random policy)
+        # nothing to train keeps target == online: no target updater
+        return loss, use_target and any(p.requires_grad for p in loss.parameters())
 
     def _get_parameters(self, group: str, loss) -> Dict[str, Iterable]:
         parameters = super()._get_parameters(group, loss)
         report_parameters(group, loss)
-        lrs = {
-            self.actor_loss: model_lr(self.model_config),
-            self.critic_loss: model_lr(self.critic_model_config),
-        }
+        lrs = {self.facts.actor_loss: model_lr(self.model_config)}
+        if self.facts.critic_loss is not None:
+            lrs[self.facts.critic_loss] = model_lr(self.critic_model_config)
         return trainable_param_groups(parameters, lrs)

@@ -1,5 +1,5 @@
-"""ISAC for this package's models: BenchMARL's ISAC loss and updates unchanged, with
-TorchRL's SAC trap handled.
+"""ISAC's behaviour under MATES (:class:`SoloQSlots`): BenchMARL's ISAC loss and updates
+unchanged, with TorchRL's SAC trap handled.
 
 ``SACLoss`` with ``num_qvalue_nets=2`` expands the one Q-module it is given into two by
 re-sampling its parameters (``uniform_`` between their min and max) and marks them all
@@ -18,7 +18,7 @@ there after the loss is built, for every model that declares a solo network
 - target Q-networks: copies of the online ones.
 
 Only trainable tensors reach the optimizers. SAC's entropy temperature trains in every
-variant, except where the actor has nothing to train (Solo, random policy).
+variant, except where the actor has nothing to train (Solo, random policy: ``common.py``).
 
 ``algorithm.critic_warmup_frames=N`` (default 0): the batches collected in the first N
 multi-agent frames train the Q side only (Q adapters and heads); the actor and SAC's
@@ -27,31 +27,23 @@ actor does not climb Q-networks that have not yet seen multi-agent transitions.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any, Dict, Tuple, Type
+from typing import Dict, Tuple
 
 import torch
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule
 from torchrl.objectives import LossModule
 
-from benchmarl.algorithms import Isac, IsacConfig
-from benchmarl.algorithms.common import Algorithm
-
-from benchmarl_mates.algorithms.common import MatesAlgorithm
 from benchmarl_mates.models.roles import role_models, SoloBackedConfig
 from benchmarl_mates.option_checks import check_option
 
 
-class MatesIsac(MatesAlgorithm, Isac):
-    """:class:`~benchmarl.algorithms.Isac` whose Q-slots hold the solo Q-networks."""
+class SoloQSlots:
+    """Behaviour of MATES' ISAC: SAC's Q-slots hold the solo Q-networks, each behind its own
+    adapter; ``critic_warmup_frames`` (a field of its config, default 0)."""
 
-    actor_loss = "loss_actor"
-    critic_loss = "loss_qvalue"
-
-    @property
-    def config_class(self):
-        return MatesIsacConfig
+    #: the fields this behaviour adds to the algorithm's config: (name, type, default)
+    config_fields = (("critic_warmup_frames", int, 0),)
 
     def __init__(self, critic_warmup_frames: int, **kwargs):
         check_option("algorithm.critic_warmup_frames", critic_warmup_frames, "frames")  # before the solo phase
@@ -66,8 +58,6 @@ class MatesIsac(MatesAlgorithm, Isac):
     ) -> Tuple[LossModule, bool]:
         loss, use_target = super()._get_loss(group, policy_for_loss, continuous)
         self._fill_q_slots(group, loss)
-        if not any(p.requires_grad for p in loss.actor_network_params.values(True, True)):
-            loss.log_alpha.requires_grad_(False)  # no actor parameter for it to act on
         # Q-networks with nothing to train keep target == online: no target updater
         trains_q = any(p.requires_grad for p in loss.qvalue_network_params.values(True, True))
         return loss, use_target and trains_q
@@ -75,7 +65,7 @@ class MatesIsac(MatesAlgorithm, Isac):
     def process_loss_vals(self, group: str, loss_vals: TensorDictBase) -> TensorDictBase:
         loss_vals = super().process_loss_vals(group, loss_vals)
         if self.experiment.total_frames <= self.critic_warmup_frames:
-            return loss_vals.exclude(self.actor_loss, "loss_alpha")
+            return loss_vals.exclude(self.facts.actor_loss, "loss_alpha")
         return loss_vals
 
     @torch.no_grad()
@@ -101,20 +91,3 @@ class MatesIsac(MatesAlgorithm, Isac):
 
     def solo_checks(self) -> Dict:
         return {"q_networks": self.num_qvalue_nets}
-
-
-@dataclass
-class MatesIsacConfig(IsacConfig):
-    """ISAC's config, ``critic_warmup_frames`` and the ``solo`` settings; selects
-    :class:`MatesIsac`."""
-
-    #: multi-agent frames whose batches train the Q side only (actor and temperature held)
-    critic_warmup_frames: int = 0
-
-    #: the ``solo`` node: fields of :class:`RunSettings` (a dict, so that BenchMARL's
-    #: reload can update it from a run's saved config)
-    solo: Dict[str, Any] = field(default_factory=dict)
-
-    @staticmethod
-    def associated_class() -> Type[Algorithm]:
-        return MatesIsac

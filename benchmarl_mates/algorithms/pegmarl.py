@@ -64,8 +64,7 @@ from torchrl.modules import MLP
 
 from benchmarl.algorithms.common import Algorithm
 
-from benchmarl_mates.algorithms.ippo import MatesIppo, MatesIppoConfig
-from benchmarl_mates.algorithms.isac import MatesIsac, MatesIsacConfig
+from benchmarl_mates.algorithms.variants import MatesIppo, MatesIppoConfig, MatesIsac, MatesIsacConfig
 from benchmarl_mates.option_checks import check_options, settings_from
 from benchmarl_mates.prerequisites.demonstrations import Demonstrations
 from benchmarl_mates.tasks.profile import task_name

@@ -45,14 +45,13 @@ from torchrl.objectives import LossModule
 from benchmarl.algorithms.common import Algorithm
 
 from benchmarl_mates.algorithms.common import model_lr, trainable_param_groups
-from benchmarl_mates.algorithms.ippo import MatesIppo, MatesIppoConfig
-from benchmarl_mates.algorithms.isac import MatesIsac, MatesIsacConfig
+from benchmarl_mates.algorithms.variants import MatesIppo, MatesIppoConfig, MatesIsac, MatesIsacConfig
 from benchmarl_mates.accounting import report_parameters
 from benchmarl_mates.checkpoints import copy_tensors, network_state
 from benchmarl_mates.models.roles import apply_roles, FROZEN
 from benchmarl_mates.models.solo_network import model_config_from_dict
 from benchmarl_mates.option_checks import check_options, settings_from
-from benchmarl_mates.prerequisites.run import PrerequisiteRun, spec_shapes
+from benchmarl_mates.prerequisites.run import algorithm_name, PrerequisiteRun, spec_shapes
 from benchmarl_mates.prerequisites.settings import configured_run, resolve_checkpoint, RunSettings
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import profile_of
@@ -167,7 +166,7 @@ class R2bc:
             self.expert_settings,
             task_name=task,
             task_config=dict(self.experiment.task.config),
-            algorithm_config=self.plain_algorithm_config(),
+            algorithm_config=self.plain_algorithm_config(algorithm_name(self.experiment.algorithm_config)),
             actor=network,
             critic=network,
             experiment_config=self.experiment.config,

@@ -5,15 +5,19 @@ optimizers (``loss_objective``, ``loss_critic``); a shared tensor there would be
 twice, with two optimizer states, and the second backward would see it modified in
 place. So a model that lists ``shared_module_names()`` gets the actor's modules in the
 critic, and the group then trains with one Adam on the sum of the actor and critic
-losses (as Follower and CleanRL's PPO do).
+losses (as Follower and CleanRL's PPO do): :class:`SharedModules`, IPPO's behaviour.
 """
 from __future__ import annotations
 
-from typing import Set
+from typing import Dict, Iterable, Set
 
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModule
 from torch import nn
 
 from benchmarl.models.common import Model
+
+from benchmarl_mates.algorithms.common import model_lr, trainable_param_groups
 
 
 def outer_model(module: nn.Module) -> Model:
@@ -37,3 +41,35 @@ def shared_parameter_ids(*modules: nn.Module) -> Set[int]:
     """Ids of the parameters found in every one of ``modules``."""
     ids = [{id(p) for p in m.parameters()} for m in modules]
     return set.intersection(*ids)
+
+
+class SharedModules:
+    """Behaviour of a MATES algorithm whose critic is built by ``get_critic`` (IPPO): the
+    critic's shared modules are the actor's, and a group whose actor and critic share
+    parameters trains them with one optimizer on the summed loss."""
+
+    def __init__(self, **kwargs):
+        self._shared_groups = set()
+        super().__init__(**kwargs)
+
+    def get_critic(self, group: str) -> TensorDictModule:
+        critic = super().get_critic(group)
+        tie_shared_modules(self.get_policy_for_loss(group), critic)
+        return critic
+
+    def _get_parameters(self, group: str, loss) -> Dict[str, Iterable]:
+        parameters = super()._get_parameters(group, loss)
+        if not shared_parameter_ids(loss.actor_network, loss.critic_network):
+            return parameters
+        self._shared_groups.add(group)
+        actor_loss = self.facts.actor_loss
+        together = {id(p): p for groups in parameters.values() for g in groups for p in g["params"]}
+        return trainable_param_groups({actor_loss: together.values()}, {actor_loss: model_lr(self.model_config)})
+
+    def process_loss_vals(self, group: str, loss_vals: TensorDictBase) -> TensorDictBase:
+        loss_vals = super().process_loss_vals(group, loss_vals)
+        if group in self._shared_groups:
+            actor_loss, critic_loss = self.facts.actor_loss, self.facts.critic_loss
+            loss_vals.set(actor_loss, loss_vals[actor_loss] + loss_vals[critic_loss])
+            del loss_vals[critic_loss]
+        return loss_vals

@@ -73,7 +73,7 @@ class Mates(RoleModel, Model):
             raise ValueError(
                 f"{type(self).__name__} for group '{self.agent_group}': adapter_init=solo_view "
                 "needs the task's solo view (where N_i is, and what the single-agent "
-                "counterpart shows there), which MATES' algorithms (algorithm=ippo|isac) fill "
+                "counterpart shows there), which MATES' algorithms (model=<method> under any algorithm) fill "
                 "in for this package's tasks; elsewhere use adapter_init=identity."
             )
         #: the residual path of adapter_init=solo_view (None otherwise)
@@ -124,10 +124,12 @@ class Mates(RoleModel, Model):
         if not self.input_has_agent_dim or self.centralised:
             raise ValueError(
                 f"{type(self).__name__} adapts each agent's own observation (o_i, N_i): it "
-                "needs decentralised inputs with an agent dim (IPPO/ISAC actors and "
-                f"critics). Got input_has_agent_dim={self.input_has_agent_dim}, "
-                f"centralised={self.centralised}; use a plain critic "
-                "(model@critic_model=layers/mlp) for centralised critics."
+                "needs decentralised inputs with an agent dim (every algorithm's policy; "
+                "the critics of IPPO, ISAC and IDDPG). Got input_has_agent_dim="
+                f"{self.input_has_agent_dim}, centralised={self.centralised}: a centralised "
+                "critic (MAPPO, MASAC, MADDPG) reads what no solo critic read, so it is "
+                "BenchMARL's own, trained from scratch (model@critic_model=layers/mlp, what "
+                "model=mates chooses under those algorithms)."
             )
 
     def _raise_on_non_finite(self, tensordict: TensorDictBase) -> None:

@@ -10,7 +10,11 @@ uniform:
 - continuous actions: ``loc = atanh(u)``, ``u ~ U(-1, 1)`` per action dim, and a scale
   parameter of -20 (the smallest scale BenchMARL's mapping gives); BenchMARL's tanh-normal
   actor (``use_tanh_normal=True``, the default of IPPO and ISAC) maps ``tanh(loc)``
-  linearly onto ``[low, high]``, so the action is uniform on the action space.
+  linearly onto ``[low, high]``, so the action is uniform on the action space. A
+  deterministic actor (DDPG's ``param``, one value per action dim) gets ``atanh(u)`` alone,
+  which its tanh mapping (``use_tanh_mapping=True``, BenchMARL's default) maps likewise;
+- Q-value policies (IQL, VDN, QMIX): the Gumbel values above as ``action_value``, whose
+  argmax is a uniform action.
 """
 from __future__ import annotations
 
@@ -53,9 +57,11 @@ class RandomPolicy(RoleModel, Model):
             uniform = torch.rand(shape, device=self.device).clamp_min(1e-20)
             out = -torch.log(-torch.log(uniform))  # Gumbel(0, 1)
         else:
-            n = shape[-1] // 2
+            n = action.shape[-1]  # loc and scale (2n), or a deterministic actor's n
             u = (torch.rand((*shape[:-1], n), device=self.device) * 2 - 1) * _EDGE
-            out = torch.cat([torch.atanh(u), torch.full_like(u, _SMALLEST_SCALE)], dim=-1)
+            out = torch.atanh(u)
+            if shape[-1] == 2 * n:
+                out = torch.cat([out, torch.full_like(u, _SMALLEST_SCALE)], dim=-1)
         tensordict.set(self.out_key, out)
         return tensordict
 

@@ -83,10 +83,10 @@ class SoloNetwork(RoleModel, Model):
         if backbone is None:
             raise ValueError(
                 f"{type(self).__name__} for group '{self.agent_group}' ({role}) has no "
-                "backbone: this package's methods run under algorithm=ippo or algorithm=isac, "
-                "whose MATES classes fill in the task's solo network and checkpoint. With "
-                "another algorithm set model.backbone and model.checkpoint yourself (and a "
-                "centralised critic needs model@critic_model=layers/mlp)."
+                "backbone: this package's algorithm configs (benchmarl_mates.algorithms.variants, "
+                "e.g. MatesMappoConfig; chosen by model=<method> under every BenchMARL "
+                "algorithm) fill in the task's solo network and checkpoint. With BenchMARL's "
+                "own algorithm config set model.backbone and model.checkpoint yourself."
             )
         config = model_config_from_dict(backbone)
         config.is_critic = self.is_critic
@@ -116,9 +116,9 @@ class SoloNetwork(RoleModel, Model):
             raise ValueError(
                 f"{type(self).__name__} for group '{self.agent_group}' ({role}) has no solo "
                 "checkpoint. Set solo.checkpoint (Hydra) / checkpoint (Python) to the solo "
-                "experiment's checkpoint, or use a MATES algorithm (algorithm=ippo|isac with "
-                "this package's models), which runs the solo phase; random_backbone=True is "
-                "only for the frozen-random-backbone ablation."
+                "experiment's checkpoint, or use this package's algorithm configs (model=<method> "
+                "chooses them; in Python e.g. MatesIppoConfig), which run the solo phase; "
+                "random_backbone=True is only for the frozen-random-backbone ablation."
             )
 
     def load_solo(
@@ -146,7 +146,7 @@ class SoloNetwork(RoleModel, Model):
         if q_network != (held == "qvalue"):
             raise CheckpointError(
                 f"The solo critic in {self.checkpoint} is "
-                f"{'Q-networks (SAC-style, e.g. ISAC)' if held == 'qvalue' else 'a state-value network (PPO-style, e.g. IPPO)'}"
+                f"{'Q-networks (SAC- or DDPG-style, e.g. ISAC, IDDPG)' if held == 'qvalue' else 'a state-value network (PPO-style, e.g. IPPO)'}"
                 f", but this run's critic is {'a Q-network' if q_network else 'a state-value network'}: "
                 "train the solo phase with this run's algorithm (leave solo.checkpoint unset)."
             )

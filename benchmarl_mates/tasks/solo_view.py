@@ -15,18 +15,13 @@ from torchrl.envs import EnvBase
 
 from benchmarl.environments.common import TaskClass
 
+from benchmarl_mates.tasks.counterpart import counterpart_task
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import profile_of
 
 #: steps rolled out (random actions) in the counterpart to check that N_i's value is constant
 CHECK_STEPS = 5
 CHECK_ENVS = 2
-
-
-def counterpart_task(task: TaskClass) -> TaskClass:
-    """The single-agent counterpart of a built multi-agent task, as a BenchMARL task."""
-    config = profile_of(task_name(task)).counterpart(dict(task.config))
-    return type(task)(name=task.name, config=config)
 
 
 def _constant_value(env: EnvBase, key: Sequence[str], neighbours: torch.Tensor, where: str) -> torch.Tensor:

@@ -1,0 +1,5 @@
+# @package _global_
+# MADDPG at the mini scale: scale_for/mini/iddpg.yaml.
+defaults:
+  - /scale_for/mini/iddpg
+  - _self_

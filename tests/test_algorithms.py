@@ -1,0 +1,156 @@
+"""MATES under every BenchMARL algorithm with a decentralised actor beyond the paper's two
+(``algorithms/variants.py``), at CI size on Navigation (continuous, or discrete for the
+Q-value algorithms): what trains, what is frozen, the counts, where the critic comes from.
+The default suite trains MATES under each algorithm; ``-m slow`` every method under each."""
+import pytest
+import torch
+
+from benchmarl.models.mlp import Mlp
+
+from benchmarl_mates.accounting import experiment_parameter_counts
+from benchmarl_mates.algorithms.common import CENTRALISED_CRITIC, MatesAlgorithm, SOLO_CRITIC
+from benchmarl_mates.algorithms.variants import ENTRIES
+from benchmarl_mates.compose import experiment_from_overrides
+from benchmarl_mates.methods import METHODS, model_level_methods
+from benchmarl_mates.models.roles import ADAPTER, FROZEN, SoloBackedConfig, VALUE_HEAD
+from conftest import assert_roles_applied, solo_tensors
+
+#: the algorithms the paper did not run, each on its CI task
+NEW = {
+    "mappo": [], "masac": [], "maddpg": [], "iddpg": [],
+    "iql": ["experiment.prefer_continuous_actions=false"],
+    "vdn": ["experiment.prefer_continuous_actions=false"],
+    "qmix": ["experiment.prefer_continuous_actions=false"],
+}
+D = 18  # Navigation's features per agent
+
+
+def _adapter(n):
+    """``Linear(n, 64) -> Tanh -> Linear(64, n)``."""
+    return 129 * n + 64
+
+
+def _build(folder, algorithm, model, *extra):
+    return experiment_from_overrides([f"algorithm={algorithm}", f"model={model}", "task=vmas/navigation",
+                                      "experiment=ci", f"experiment.save_folder={folder}", *NEW.get(algorithm, []), *extra])
+
+
+def _policy(loss, algorithm):
+    return getattr(loss, ENTRIES[algorithm].facts.policy_params).flatten_keys(".")
+
+
+@pytest.fixture(scope="module")
+def classic(tmp_path_factory):
+    """Per algorithm: BenchMARL's own networks, (policy count, count of the rest: critic or mixer)."""
+    folder = tmp_path_factory.mktemp("classic")
+
+    def counts(algorithm):
+        loss = _build(folder, algorithm, "layers/mlp").losses["agents"]
+        policy = sum(p.numel() for p in _policy(loss, algorithm).values())
+        rest = sum(p.numel() for n, p in loss.named_parameters() if not n.endswith("log_alpha"))
+        return policy, rest - policy
+
+    return counts
+
+
+GRID = [(a, m) for a in NEW for m in model_level_methods() if a in METHODS[m].algorithms]
+
+
+@pytest.mark.parametrize("algorithm,method", [
+    pytest.param(a, m, marks=() if m == "mates" else pytest.mark.slow) for a, m in GRID
+])
+def test_every_method_under_every_algorithm_trains_what_it_should(tmp_path, classic, algorithm, method, capsys):
+    facts = ENTRIES[algorithm].facts
+    experiment = _build(tmp_path, algorithm, method)
+    printed = capsys.readouterr().out
+    assert isinstance(experiment.algorithm, MatesAlgorithm)
+    loss = experiment.losses["agents"]
+    declared = assert_roles_applied(loss, benchmarl_own=facts.critic != SOLO_CRITIC)
+    counts = experiment_parameter_counts(experiment)["agents"]
+    assert f"trainable {counts.trainable:,} of {counts.total:,}" in printed
+    policy_trains = any(p.requires_grad for p in _policy(loss, algorithm).values())
+    # what no model of this package declares is BenchMARL's own critic or mixer, trained from
+    # scratch while the policy trains (never anything of a solo network)
+    own = {n: p for n, p in loss.named_parameters() if n not in declared and "log_alpha" not in n}
+    assert all(p.requires_grad == policy_trains for p in own.values())
+    if facts.critic == CENTRALISED_CRITIC:
+        critic = loss.critic_network if algorithm == "mappo" else getattr(loss, "qvalue_network", None) or loss.value_network
+        assert any(isinstance(m, Mlp) for m in critic.modules()) and not isinstance(experiment.critic_model_config, SoloBackedConfig)
+    assert sum(p.numel() for p in own.values()) == (classic(algorithm)[1] if facts.critic != SOLO_CRITIC else 0)
+    if method == "mates":
+        heads = {"iddpg": 257, "iql": 256 * 9 + 9, "vdn": 256 * 9 + 9, "qmix": 256 * 9 + 9}
+        adapters = _adapter(D) + (_adapter(D + 2) if algorithm == "iddpg" else 0)  # IDDPG: one (o, a) adapter for its Q
+        assert counts.parts[ADAPTER] == adapters and counts.parts.get(VALUE_HEAD, 0) == heads.get(algorithm, 0)
+        assert counts.trainable == adapters + heads.get(algorithm, 0) + classic(algorithm)[1] * (facts.critic != SOLO_CRITIC) + (
+            1 if algorithm == "masac" else 0)
+    assert ("solo phase" in printed) == (method in {"mates", "mates_nh", "solo", "solo_visible", "finetune"})
+    if "solo phase" in printed:
+        assert f"solo phase: {facts.solo} on the single-agent counterpart" in printed or "solo phase reused" in printed
+
+    before = {n: p.detach().clone() for n, p in loss.named_parameters()}
+    experiment.run()
+    params = dict(loss.named_parameters())
+    for name, param in params.items():
+        if param.requires_grad and "log_alpha" not in name:
+            assert not torch.equal(param, before[name]), f"{name} did not train: no gradient reached it"
+        elif not param.requires_grad:
+            assert torch.equal(param, before[name]), f"frozen {name} changed"
+    in_optimizers = {id(p) for o in experiment.optimizers["agents"].values() for g in o.param_groups for p in g["params"]}
+    assert in_optimizers == {id(p) for p in params.values() if p.requires_grad}
+    # the frozen solo policy is the solo checkpoint's, bit for bit, where training reads it
+    frozen = [(n, p) for n, p in _policy(loss, algorithm).items() if declared.get(f"{facts.policy_params}.{n}") == FROZEN]
+    assert bool(frozen) == (method in {"mates", "mates_nh", "solo", "solo_visible", "frozen_random"})
+    checkpoint = getattr(experiment.model_config, "checkpoint", None)
+    if frozen and checkpoint is not None:
+        solo = solo_tensors(checkpoint, "actor") or solo_tensors(checkpoint, "value") or solo_tensors(checkpoint, "local_value")
+        for name, param in frozen:
+            (value,) = [v for k, v in solo.items() if k.endswith(name[name.index("mlp."):])]
+            assert torch.equal(param, value), name
+
+
+def test_q_value_policies_take_the_methods_value_head_option():
+    from benchmarl_mates.compose import compose_config
+
+    def head(algorithm, method):
+        return compose_config([f"algorithm={algorithm}", f"model={method}", "task=vmas/navigation"]).model.train_head
+
+    assert head("iql", "mates") and not head("iql", "mates_nh") and head("qmix", "mates")
+    assert not head("ippo", "mates") and not head("mappo", "mates")  # there the critic's head trains
+
+
+@pytest.mark.parametrize("algorithm", ["mappo", "masac", "maddpg"])
+def test_mates_nh_is_refused_where_the_critic_is_trained_from_scratch(tmp_path, algorithm):
+    with pytest.raises(ValueError, match=rf"model=mates_nh does not run under algorithm={algorithm}: MATES-NH differs "
+                                         r"from MATES only in the solo critic's value head.*use model=mates"):
+        _build(tmp_path, algorithm, "mates_nh")
+
+
+@pytest.mark.parametrize("method", ["pegmarl", "r2bc"])
+def test_the_expert_guided_baselines_stay_with_ippo_and_isac(tmp_path, method):
+    with pytest.raises(ValueError, match=rf"model={method} does not run under algorithm=mappo: .* baseline under IPPO "
+                                         r"and ISAC only\. It runs under algorithm=ippo\|isac"):
+        _build(tmp_path, "mappo", method)
+
+
+def test_the_solo_phase_of_a_centralised_algorithm_is_the_independent_ones(tmp_path):
+    """MAPPO's solo phase is IPPO's run with one agent: the same cache entry (and MADDPG's IDDPG's)."""
+    for independent, centralised in (("ippo", "mappo"), ("iddpg", "maddpg")):
+        solo = _build(tmp_path, independent, "mates").model_config.checkpoint
+        assert _build(tmp_path, centralised, "mates").model_config.checkpoint == solo
+
+
+@pytest.mark.parametrize("algorithm", ["iddpg", "iql"])
+def test_the_random_policy_acts_uniformly_under_a_deterministic_actor_and_a_q_value_policy(tmp_path, algorithm):
+    from torchrl.envs.utils import ExplorationType, set_exploration_type
+
+    experiment = _build(tmp_path, algorithm, "random")
+    with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
+        actions = experiment.test_env.rollout(20, experiment.policy)["agents", "action"]
+    spec = experiment.action_spec["agents", "action"]
+    if algorithm == "iql":
+        counts = torch.bincount(actions.flatten(), minlength=9)
+        assert (counts > 0.05 * actions.numel()).all(), counts  # every one of the 9 actions, about 1/9 each
+    else:  # DDPG's param through its tanh mapping: uniform on [low, high] in every action dim
+        low, high = spec.space.low, spec.space.high
+        assert torch.allclose(actions.mean((0, 1, 2)), (low + high) / 2, atol=0.1 * (high - low).max())
+        assert torch.allclose(actions.var((0, 1, 2)), (high - low) ** 2 / 12, rtol=0.25)
