@@ -7,10 +7,24 @@ import torch
 from benchmarl_mates.compose import experiment_from_overrides
 
 
+#: under pytest-xdist (``-n``): this worker's name; the workers split the cores between them
+WORKER = os.environ.get("PYTEST_XDIST_WORKER")
+if WORKER is not None:
+    threads = max(1, len(os.sched_getaffinity(0)) // int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1")))
+    torch.set_num_threads(threads)
+    os.environ["OMP_NUM_THREADS"] = str(threads)  # the subprocesses' too
+
+
 @pytest.fixture(scope="session", autouse=True)
 def solo_cache(tmp_path_factory):
-    """Every solo phase of the test session trains into (and is reused from) one tmp cache."""
-    cache = tmp_path_factory.mktemp("solo_cache")
+    """Every solo phase of the test session trains into (and is reused from) one tmp cache,
+    shared by the xdist workers (the cache's own locking makes a worker wait for a solo
+    phase another is training, then reuse it)."""
+    if WORKER is None:
+        cache = tmp_path_factory.mktemp("solo_cache")
+    else:
+        cache = tmp_path_factory.getbasetemp().parent / "solo_cache"
+        cache.mkdir(exist_ok=True)
     previous = os.environ.get("BENCHMARL_MATES_CACHE")
     os.environ["BENCHMARL_MATES_CACHE"] = str(cache)
     yield cache

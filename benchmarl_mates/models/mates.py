@@ -11,8 +11,9 @@ Trainable: ``adapter.*`` and, with ``train_head``, the backbone's last layer.
 """
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass, MISSING
-from typing import Any, Dict, List, Optional, Tuple
+from typing import Any, Dict, Iterator, List, Optional, Tuple
 
 import torch
 from tensordict import TensorDictBase
@@ -108,6 +109,16 @@ class Mates(RoleModel, Model):
     def new_adapter(self) -> nn.Module:
         """A freshly initialised C_phi, mapping the concatenated inputs to their own shape."""
         raise NotImplementedError
+
+    @contextmanager
+    def adapter_disabled(self) -> Iterator["Mates"]:
+        """This model with ``C_phi`` bypassed (its input goes to the frozen solo network as it
+        is): the solo policy, with the same object (as PEFT's ``disable_adapter``)."""
+        adapter, self.adapter = self.adapter, nn.Identity()
+        try:
+            yield self
+        finally:
+            self.adapter = adapter
 
     def parameter_roles(self) -> Dict[str, str]:
         roles = {f"adapter.{name}": ADAPTER for name, _ in self.adapter.named_parameters()}

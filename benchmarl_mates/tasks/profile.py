@@ -18,6 +18,24 @@ from benchmarl_mates.tasks.metrics import EpisodeMetrics, TaskMetricsLogger
 
 
 @dataclass(frozen=True)
+class FeatureView:
+    """How the adapter inspection (``benchmarl_mates.inspection``) reads a task's observation.
+
+    Args:
+        groups: (task config, per-agent observation shape) -> ``{name: bool mask of that
+            shape}``, the observation's feature groups (e.g. own state, goal, N_i).
+        neighbour_distance: (task config, observations ``(..., *shape)``) -> ``(...)``: the
+            nearest other agent's distance as the agent's N_i shows it (``inf``: none in view).
+        goal: observations ``(..., *shape)`` -> ``(..., action_dim)``, the direction the solo
+            task pulls the agent (Navigation: its relative goal); ``None`` where there is none.
+    """
+
+    groups: Callable[[Dict[str, Any], Tuple[int, ...]], Dict[str, torch.Tensor]]
+    neighbour_distance: Callable[[Dict[str, Any], torch.Tensor], torch.Tensor]
+    goal: Optional[Callable[[torch.Tensor], torch.Tensor]] = None
+
+
+@dataclass(frozen=True)
 class TaskProfile:
     """A task's knowledge for MATES.
 
@@ -36,6 +54,8 @@ class TaskProfile:
         neighbours: (task config, per-agent observation shape) -> a bool tensor of that
             shape, True where the observation holds N_i (what the multi-agent task adds
             about other agents); ``None``: the task does not say, so no solo view.
+        inspection: how the adapter inspection reads the observation (:class:`FeatureView`);
+            ``None``: the task cannot be inspected.
     """
 
     counterpart: Callable[[Dict[str, Any]], Dict[str, Any]]
@@ -46,6 +66,7 @@ class TaskProfile:
     eval_team_sizes: Tuple[int, ...] = (2, 4, 8, 12, 16)
     check_config: Callable[[Dict[str, Any]], None] = field(default=lambda config: None)
     neighbours: Optional[Callable[[Dict[str, Any], Tuple[int, ...]], torch.Tensor]] = None
+    inspection: Optional[FeatureView] = None
 
     def callbacks(self) -> List[Callback]:
         """The experiment callbacks that log the task's metrics at every evaluation."""

@@ -20,7 +20,7 @@ from benchmarl.utils import DEVICE_TYPING
 
 from benchmarl_mates.tasks.common import PackageTask
 from benchmarl_mates.tasks.metrics import contacts
-from benchmarl_mates.tasks.profile import TaskProfile
+from benchmarl_mates.tasks.profile import FeatureView, TaskProfile
 
 #: VMAS counts a collision when two agents' surfaces are closer than this (both scenarios'
 #: ``min_collision_distance``); Discovery's agents have the fixed radius 0.05.
@@ -126,6 +126,37 @@ def discovery_neighbours(config: Dict[str, Any], shape: Tuple[int, ...]) -> torc
     return _trailing(shape, 4 + config["n_lidar_rays_entities"])
 
 
+def _groups(shape: Tuple[int, ...], **slices: slice) -> Dict[str, torch.Tensor]:
+    masks = {}
+    for name, where in slices.items():
+        masks[name] = torch.zeros(shape, dtype=torch.bool)
+        masks[name][where] = True
+    return masks
+
+
+def navigation_groups(config: Dict[str, Any], shape: Tuple[int, ...]) -> Dict[str, torch.Tensor]:
+    """Own position and velocity, the relative goal, N_i (the agent lidar)."""
+    return _groups(shape, **{"own state": slice(0, 4), "goal": slice(4, 6), "N_i": slice(6, None)})
+
+
+def navigation_distance(config: Dict[str, Any], observation: torch.Tensor) -> torch.Tensor:
+    """Navigation's agent lidar reads ``lidar_range - distance`` (0: nothing in range)."""
+    hit = observation[..., 6:].amax(-1)
+    return torch.where(hit > 0, config["lidar_range"] - hit, torch.full_like(hit, float("inf")))
+
+
+def discovery_groups(config: Dict[str, Any], shape: Tuple[int, ...]) -> Dict[str, torch.Tensor]:
+    """Own position and velocity, the target lidar, N_i (the agent lidar)."""
+    targets = 4 + config["n_lidar_rays_entities"]
+    return _groups(shape, **{"own state": slice(0, 4), "targets": slice(4, targets), "N_i": slice(targets, None)})
+
+
+def discovery_distance(config: Dict[str, Any], observation: torch.Tensor) -> torch.Tensor:
+    """Discovery's agent lidar reads the distance (``lidar_range``: nothing in range)."""
+    nearest = observation[..., 4 + config["n_lidar_rays_entities"]:].amin(-1)
+    return torch.where(nearest < config["lidar_range"] - 1e-6, nearest, torch.full_like(nearest, float("inf")))
+
+
 def check_navigation(config: Dict[str, Any]) -> None:
     """Goal sharing as VMAS' navigation scenario asserts it."""
     if not 1 <= config["agents_with_same_goal"] <= config["n_agents"]:
@@ -151,6 +182,7 @@ NAVIGATION_PROFILE = TaskProfile(
     headline="steps_to_complete",
     check_config=check_navigation,
     neighbours=navigation_neighbours,
+    inspection=FeatureView(navigation_groups, navigation_distance, goal=lambda observation: observation[..., 4:6]),
 )
 DISCOVERY_LIDAR_PROFILE = TaskProfile(
     counterpart=discovery_counterpart,
@@ -159,6 +191,7 @@ DISCOVERY_LIDAR_PROFILE = TaskProfile(
     headline="targets_covered",
     check_config=check_discovery,
     neighbours=discovery_neighbours,
+    inspection=FeatureView(discovery_groups, discovery_distance),
 )
 DISCOVERY_HINT = (
     "BenchMARL's vmas/discovery has the agent lidar off (19 features), so N_i is empty "

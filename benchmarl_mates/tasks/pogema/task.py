@@ -22,7 +22,7 @@ from benchmarl.utils import _read_yaml_config, DEVICE_TYPING
 from benchmarl_mates.conf_dir import CONF_DIR
 from benchmarl_mates.tasks.common import PackageTask
 from benchmarl_mates.tasks.pogema.env import PogemaLifelongEnv
-from benchmarl_mates.tasks.profile import TaskProfile
+from benchmarl_mates.tasks.profile import FeatureView, TaskProfile
 
 
 def throughput(rollout: TensorDictBase) -> torch.Tensor:
@@ -110,6 +110,24 @@ def lifelong_counterpart(config: Dict[str, Any]) -> Dict[str, Any]:
     return {**config, "num_agents": 1}
 
 
+def lifelong_groups(config: Dict[str, Any], shape) -> Dict[str, torch.Tensor]:
+    """Channel 0 (obstacles and the path to the goal: o_i) and channel 1 (the agents: N_i)."""
+    path, agents = torch.zeros(shape, dtype=torch.bool), torch.zeros(shape, dtype=torch.bool)
+    path[0], agents[1] = True, True
+    return {"obstacles and path": path, "N_i": agents}
+
+
+def lifelong_distance(config: Dict[str, Any], observation: torch.Tensor) -> torch.Tensor:
+    """The nearest other agent in the window, in cells (Chebyshev), from channel 1."""
+    agents = observation[..., 1, :, :] != 0
+    size = agents.shape[-1]
+    centre = size // 2
+    rows = torch.arange(size, device=observation.device)
+    cells = torch.maximum((rows[:, None] - centre).abs(), (rows[None, :] - centre).abs()).float()
+    cells[centre, centre] = float("inf")  # the agent itself
+    return torch.where(agents, cells, torch.full_like(cells, float("inf"))).flatten(-2).amin(-1)
+
+
 def lifelong_neighbours(config: Dict[str, Any], shape) -> torch.Tensor:
     """N_i: channel 1, the agents (with the agent itself at the centre)."""
     mask = torch.zeros(shape, dtype=torch.bool)
@@ -125,6 +143,7 @@ LIFELONG_PROFILE = TaskProfile(
     team_key="num_agents",
     eval_team_sizes=(16, 32, 64, 128, 192),
     neighbours=lifelong_neighbours,
+    inspection=FeatureView(lifelong_groups, lifelong_distance),
 )
 
 
