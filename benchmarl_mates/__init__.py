@@ -18,7 +18,7 @@ def register() -> None:
     from benchmarl_mates.models import package_model_configs
     from benchmarl_mates.tasks.plugins import load_task_plugins
     from benchmarl_mates.tasks.pogema.task import PogemaLifelongTaskConfig, PogemaTask
-    from benchmarl_mates.tasks.registry import PROFILES
+    from benchmarl_mates.tasks.registry import DEFAULTS, PROFILES
     from benchmarl_mates.tasks.vmas import DiscoveryLidarTaskConfig, MatesVmasTask
 
     model_config_registry.update({c.registry_name: c for c in package_model_configs()})
@@ -43,6 +43,7 @@ def register() -> None:
     for plugin in load_task_plugins(task_config_registry):
         task_config_registry[plugin.name] = plugin.task
         PROFILES[plugin.name] = plugin.profile
+        DEFAULTS[plugin.name] = dict(plugin.defaults)
         environment, task = plugin.name.split("/")
         store.store(name=task, group=f"task/{environment}", node=dict(plugin.defaults))
     for config in package_model_configs():

@@ -34,34 +34,37 @@ class CheckpointError(ValueError):
     """A checkpoint does not fit the model it is loaded into; the message names the fix."""
 
 
+#: what a checkpoint that cannot be used asks for, when no setting of the user's named it
+UNNAMED_FIX = "point at a readable BenchMARL checkpoints/checkpoint_<frames>.pt"
+
+
 @lru_cache(maxsize=8)
 def _load(path: str, mtime: float) -> dict:
+    return torch.load(path, map_location="cpu", weights_only=True)
+
+
+def load_checkpoint(checkpoint: str | Path, fix: str = UNNAMED_FIX) -> dict:
+    """The checkpoint's state dict, read without executing code (cached per file version).
+
+    A missing or unreadable file raises :class:`CheckpointError` ending with ``fix``: what
+    the caller asks the user to do, naming the setting that gave the path (e.g. "point
+    solo.checkpoint at ... or leave it unset"), or, for a cache entry, what the cache does."""
+    path = Path(checkpoint).expanduser()
+    if not path.is_file():
+        raise CheckpointError(f"Checkpoint not found: {path}: {fix}.")
     try:
-        return torch.load(path, map_location="cpu", weights_only=True)
+        return _load(str(path), path.stat().st_mtime)
     except pickle.UnpicklingError as error:
         raise CheckpointError(
             f"{path} cannot be read as plain tensors (torch.load weights_only=True refused "
             f"it: {str(error).splitlines()[0]}). It is not loaded, because reading it would "
-            "run code from the file: point at a BenchMARL checkpoints/checkpoint_<frames>.pt."
+            f"run code from the file: {fix}."
         ) from None
     except (RuntimeError, EOFError, OSError) as error:
         raise CheckpointError(
             f"{path} is not a readable checkpoint ({type(error).__name__}: "
-            f"{str(error).splitlines()[0] if str(error) else 'truncated'}): delete it and "
-            "train again, or point at another checkpoint."
+            f"{str(error).splitlines()[0] if str(error) else 'truncated'}): {fix}."
         ) from None
-
-
-def load_checkpoint(checkpoint: str | Path) -> dict:
-    """The checkpoint's state dict, read without executing code (cached per file version)."""
-    path = Path(checkpoint).expanduser()
-    if not path.is_file():
-        raise CheckpointError(
-            f"Checkpoint not found: {path}. Leave solo.checkpoint unset to train the solo "
-            "phase, or point it at a BenchMARL checkpoints/checkpoint_<frames>.pt of the "
-            "single-agent experiment."
-        )
-    return _load(str(path), path.stat().st_mtime)
 
 
 def network_state(

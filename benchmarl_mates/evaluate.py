@@ -38,7 +38,10 @@ from tqdm import tqdm
 
 from benchmarl.experiment import Experiment
 
+from benchmarl_mates import arguments
 from benchmarl_mates.algorithms.common import PREREQUISITES_FILE
+from benchmarl_mates.algorithms.variants import ENTRIES
+from benchmarl_mates.prerequisites.run import algorithm_name
 from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
 from benchmarl_mates.compose import compose_config, experiment_from_overrides
@@ -105,7 +108,8 @@ def check_placement(overrides: List[str], size: int, team_key: str, config_name:
 
 
 def latest_checkpoint(source: Path) -> Path:
-    """``source`` if a file, else the checkpoint of the most frames under the folder."""
+    """``source`` if a file, else the checkpoint of the most frames of the one run under the
+    folder; a folder holding the checkpoints of several runs is refused, naming them."""
     if source.is_file():
         return source
     found = sorted(source.rglob("checkpoints/checkpoint_*.pt"), key=lambda p: int(p.stem.split("_")[-1]))
@@ -113,6 +117,12 @@ def latest_checkpoint(source: Path) -> Path:
         raise FileNotFoundError(
             f"No checkpoints/checkpoint_<frames>.pt under {source}: point at a BenchMARL "
             "experiment folder (experiment.checkpoint_at_end=true) or at a checkpoint file."
+        )
+    runs = sorted({str(p.parent.parent) for p in found})
+    if len(runs) > 1:
+        raise ValueError(
+            f"{source} holds the checkpoints of {len(runs)} runs ({', '.join(runs)}): give one run's "
+            "folder or checkpoint."
         )
     return found[-1]
 
@@ -139,17 +149,28 @@ def run_overrides(folder: Path) -> Tuple[List[str], str]:
         )
     prerequisites = folder / PREREQUISITES_FILE
     if prerequisites.is_file():
-        overrides += [f"{kind}.checkpoint={path}" for kind, path in json.loads(prerequisites.read_text()).items()]
+        for kind, path in json.loads(prerequisites.read_text()).items():
+            load_checkpoint(path, fix=(
+                f"it is the {kind} checkpoint this run was built on (recorded in {prerequisites}); the run is "
+                f"rebuilt from it, so restore the file (or train the run again)"))
+            overrides.append(f"{kind}.checkpoint={path}")
     return overrides, config_name
 
 
 def load_policy(experiment: Experiment, checkpoint: Path) -> None:
-    """Loads every group's loss state dict of ``checkpoint`` into ``experiment``."""
+    """Loads every group's loss state dict of ``checkpoint`` into ``experiment``; where the
+    team size changed what a centralised critic or a mixer reads (MAPPO, MASAC, MADDPG,
+    QMIX), their tensors cannot load, and the policy's alone are (all that acts)."""
     state = load_checkpoint(checkpoint)
+    policy = f"{ENTRIES[algorithm_name(experiment.algorithm_config)].facts.policy_params}."
     for group in experiment.group_map:
+        loss, saved = experiment.losses[group], state.get(f"loss_{group}", {})
         try:
-            experiment.losses[group].load_state_dict(state[f"loss_{group}"])
-        except (KeyError, RuntimeError) as error:
+            try:
+                loss.load_state_dict(saved)
+            except (RuntimeError, ValueError):  # tensordict's "Failed to update" on another shape
+                loss.load_state_dict({**loss.state_dict(), **{k: v for k, v in saved.items() if k.startswith(policy)}})
+        except (KeyError, RuntimeError, ValueError) as error:
             raise CheckpointError(
                 f"{checkpoint} does not load into this method at {len(experiment.group_map[group])} "
                 f"agents ({type(error).__name__}: {str(error).splitlines()[0]}). Team-size "
@@ -234,37 +255,36 @@ def write_results(results: Dict[str, object], out: Path, title: str) -> None:
     plt.close(figure)
 
 
-def _at_least_one(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be 1 or more, got {value}")
-    return value
-
-
 def main(argv: Optional[Sequence[str]] = None) -> None:
     parser = argparse.ArgumentParser(
         prog="python -m benchmarl_mates.evaluate",
         description=" ".join(__doc__.split("\n\n")[0].split()),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("source", nargs="?", type=Path, help="experiment folder or checkpoint file")
+    parser.add_argument("source", nargs="?", type=Path,
+                        help="one run's experiment folder or checkpoint file (a folder of several runs is refused)")
     parser.add_argument("--overrides", nargs="+", help="benchmarl.run overrides of a method without training")
-    parser.add_argument("--n-agents", type=_at_least_one, nargs="+", help="team sizes (default: the task's)")
-    parser.add_argument("--episodes", type=_at_least_one, default=30, help="held-out episodes per team size")
-    parser.add_argument("--seed", type=int, default=1000, help="held-out seed (training uses others)")
-    parser.add_argument("--out", type=Path, help="default: <source>/team_sizes or ./team_sizes")
-    parser.add_argument("--device", help="sampling/train device (default: the run's)")
-    parser.add_argument("--threads", type=int, help="torch/OpenMP threads (set to the job's cores)")
+    parser.add_argument("--n-agents", type=arguments.at_least_one, nargs="+", help="team sizes, each once (default: the task's)")
+    parser.add_argument("--episodes", type=arguments.at_least_one, default=30, help="held-out episodes per team size")
+    parser.add_argument("--seed", type=arguments.seed, default=1000, help="held-out seed in [0, 2**32) (training uses others)")
+    parser.add_argument("--out", type=arguments.output_folder, help="default: <source>/team_sizes or ./team_sizes")
+    parser.add_argument("--device", type=arguments.device, help="sampling/train device this machine has (default: the run's)")
+    parser.add_argument("--threads", type=arguments.at_least_one, help="torch/OpenMP threads (set to the job's cores)")
     args = parser.parse_args(argv)
     if (args.source is None) == (args.overrides is None):
         parser.error("give an experiment folder or checkpoint, or --overrides, not both")
+    if args.n_agents:
+        arguments.distinct(parser, "--n-agents", args.n_agents)
     if args.threads:
         torch.set_num_threads(args.threads)
     if args.source is not None:
-        checkpoint = latest_checkpoint(args.source.expanduser())
+        if not args.source.expanduser().exists():
+            parser.error(f"argument source: {args.source} does not exist: give a run's experiment folder or checkpoint")
+        try:
+            checkpoint = latest_checkpoint(args.source.expanduser())
+        except (FileNotFoundError, ValueError) as error:
+            parser.error(f"argument source: {error}")
+        print(f"evaluating {checkpoint}", flush=True)
         overrides, config_name = run_overrides(checkpoint.parent.parent)
         out = args.out or (checkpoint.parent.parent / "team_sizes")
     else:

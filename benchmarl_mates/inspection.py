@@ -35,7 +35,8 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from benchmarl.experiment import Experiment
 
 from benchmarl_mates.compose import experiment_from_overrides
-from benchmarl_mates.evaluate import _at_least_one, latest_checkpoint, load_policy, run_overrides
+from benchmarl_mates import arguments
+from benchmarl_mates.evaluate import latest_checkpoint, load_policy, run_overrides
 from benchmarl_mates.intervals import mean_ci95
 from benchmarl_mates.models.mates import Mates
 from benchmarl_mates.models.roles import role_models
@@ -48,9 +49,8 @@ N_BINS = 6
 NONE_IN_VIEW = "none in view"
 
 
-def rebuild(source: Path, n_agents: Optional[int] = None) -> Tuple[Experiment, Path]:
-    """The run's experiment with its final policy loaded (nothing trains)."""
-    checkpoint = latest_checkpoint(source)
+def rebuild(checkpoint: Path, n_agents: Optional[int] = None) -> Experiment:
+    """The experiment of ``checkpoint``'s run with that policy loaded (nothing trains)."""
     overrides, config_name = run_overrides(checkpoint.parent.parent)
     task = next(o.split("=", 1)[1] for o in overrides if o.startswith("task="))
     team = [f"task.{profile_of(task).team_key}={n_agents}"] if n_agents else []
@@ -60,7 +60,7 @@ def rebuild(source: Path, n_agents: Optional[int] = None) -> Tuple[Experiment, P
         config_name,
     )
     load_policy(experiment, checkpoint)
-    return experiment, checkpoint
+    return experiment
 
 
 def actor_adapter(experiment: Experiment) -> Mates:
@@ -218,13 +218,20 @@ def write(rows: List[Dict[str, object]], out: Path) -> None:
 def main(argv: Optional[Sequence[str]] = None) -> None:
     parser = argparse.ArgumentParser(prog="python -m benchmarl_mates.inspection",
                                      description=" ".join(__doc__.split("\n\n")[0].split()))
-    parser.add_argument("source", type=Path, help="a MATES run's experiment folder or checkpoint")
-    parser.add_argument("--episodes", type=_at_least_one, default=30, help="held-out environments, one episode each")
-    parser.add_argument("--seed", type=int, default=1000, help="held-out seed (training uses others)")
-    parser.add_argument("--n-agents", type=_at_least_one, help="team size (default: the training team's)")
-    parser.add_argument("--out", type=Path, help="default: <experiment folder>/inspection")
+    parser.add_argument("source", type=Path, help="one MATES run's experiment folder or checkpoint")
+    parser.add_argument("--episodes", type=arguments.at_least_one, default=30, help="held-out environments, one episode each")
+    parser.add_argument("--seed", type=arguments.seed, default=1000, help="held-out seed in [0, 2**32) (training uses others)")
+    parser.add_argument("--n-agents", type=arguments.at_least_one, help="team size (default: the training team's)")
+    parser.add_argument("--out", type=arguments.output_folder, help="default: <experiment folder>/inspection")
     args = parser.parse_args(argv)
-    experiment, checkpoint = rebuild(args.source.expanduser(), args.n_agents)
+    if not args.source.expanduser().exists():
+        parser.error(f"argument source: {args.source} does not exist: give a MATES run's experiment folder or checkpoint")
+    try:
+        checkpoint = latest_checkpoint(args.source.expanduser())
+    except (FileNotFoundError, ValueError) as error:
+        parser.error(f"argument source: {error}")
+    print(f"inspecting {checkpoint}", flush=True)
+    experiment = rebuild(checkpoint, args.n_agents)
     if profile_of(task_name(experiment.task)).inspection is None:
         parser.error(f"{task_name(experiment.task)}'s profile has no inspection (TaskProfile.inspection): nothing to read N_i by")
     actor_adapter(experiment)  # refuses a run without one before anything is rolled out

@@ -17,24 +17,38 @@ RULES = {
     "frames": (lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= 0, "a whole number >= 0", "0"),
     "positive": (lambda v: isinstance(v, Real) and not isinstance(v, bool) and v > 0, "a number > 0", "5e-4"),
     "nonnegative": (lambda v: isinstance(v, Real) and not isinstance(v, bool) and v >= 0, "a number >= 0", "0.3"),
+    "fraction": (lambda v: isinstance(v, Real) and not isinstance(v, bool) and 0 <= v < 1, "a number in [0, 1)", "0.3"),
+    # what numpy's and torch's generators take
+    "seed": (lambda v: isinstance(v, int) and not isinstance(v, bool) and 0 <= v < 2**32, "a whole number in [0, 2**32)", "0"),
+    "text": (lambda v: isinstance(v, str) and v != "", "a name", "wfi_warehouse"),
 }
 
 
-def check_option(option: str, value: Any, rule: str, optional: bool = False) -> None:
-    """Raises ``ValueError`` naming ``option`` unless ``value`` satisfies ``rule``
-    (or is ``None`` when ``optional``)."""
+def check_option(option: str, value: Any, rule: Any, optional: bool = False, example: Any = None) -> None:
+    """Raises ``ValueError`` naming ``option`` unless ``value`` satisfies ``rule`` (a name of
+    :data:`RULES`, or a tuple of the allowed values) or is ``None`` when ``optional``; the
+    message's example is ``example`` if given, else the rule's."""
     if optional and value is None:
         return
-    test, must, example = RULES[rule]
+    if isinstance(rule, tuple):
+        if value not in rule:
+            raise ValueError(f"{option}={value!r}: must be one of {', '.join(map(str, rule))}; "
+                             f"e.g. {option}={rule[0] if example is None else example}.")
+        return
+    test, must, default_example = RULES[rule]
+    example = default_example if example is None else example
     if not test(value):
         unset = " (or null: unset)" if optional else ""
         raise ValueError(f"{option}={value!r}: must be {must}{unset}; e.g. {option}={example}.")
 
 
-def check_options(prefix: str, values: Mapping[str, Any], rules: Mapping[str, str], optional=()) -> None:
-    """:func:`check_option` for each ``name: rule`` of ``rules``, as ``<prefix>.<name>``."""
+def check_options(prefix: str, values: Mapping[str, Any], rules: Mapping[str, Any], optional=(),
+                  examples: Optional[Mapping[str, Any]] = None) -> None:
+    """:func:`check_option` for each ``name: rule`` of ``rules``, as ``<prefix>.<name>``, with
+    ``examples[name]`` (e.g. the default) as the example where given."""
     for name, rule in rules.items():
-        check_option(f"{prefix}.{name}", values[name], rule, optional=name in optional)
+        check_option(f"{prefix}.{name}", values[name], rule, optional=name in optional,
+                     example=(examples or {}).get(name))
 
 
 def settings_from(node: str, settings_class: type, values: Optional[Mapping[str, Any]]):

@@ -101,9 +101,9 @@ def test_an_error_ends_with_the_packages_message(tmp_path):
     )
     assert result.returncode != 0
     lines = [line for line in result.stderr.splitlines() if line.strip()]
-    assert lines[-2].endswith(f"Checkpoint not found: {tmp_path}/missing.pt. Leave solo.checkpoint unset to train "
-                              "(or reuse) the solo run (a policy trained alone on the task's single-agent "
-                              "counterpart), or point it at a BenchMARL checkpoints/checkpoint_<frames>.pt of one."), lines[-3:]
+    assert lines[-2].endswith(f"Checkpoint not found: {tmp_path}/missing.pt: point solo.checkpoint at a readable BenchMARL "
+                              "checkpoints/checkpoint_<frames>.pt of one solo run (a policy trained alone on the task's "
+                              "single-agent counterpart), or leave it unset to train (or reuse) the solo run."), lines[-3:]
     assert "object_type" not in result.stderr  # not a config-resolver traceback
 
 

@@ -119,6 +119,18 @@ BAD_OVERRIDES = {
     "negative experiment learning rate": (["experiment.lr=-1"], r"experiment.lr=-1.0: must be a number > 0"),
     "negative critic warm-up": (["algorithm=isac", "algorithm.critic_warmup_frames=-5"], r"algorithm.critic_warmup_frames=-5: must be a whole number >= 0"),
     "a POGEMA map too small": (["task=pogema/lifelong", "task.size=2"], r"pogema cannot place 64 agents .*task.size=2, task.density=0.3.*use a larger task.size"),
+    # task fields: checked like the package's options, the example their default
+    "a negative lidar range": (["task.lidar_range=-0.35"], r"task.lidar_range=-0.35: must be a number > 0; e.g. task.lidar_range=0.35\."),
+    "no steps per episode": (["task.max_steps=0"], r"task.max_steps=0: must be a whole number >= 1; e.g. task.max_steps=100\."),
+    "agents without a radius": (["task.agent_radius=0"], r"task.agent_radius=0.0: must be a number > 0; e.g. task.agent_radius=0.1\."),
+    "no target lidar rays": (["task=vmas/discovery_lidar", "task.n_lidar_rays_entities=0"], r"task.n_lidar_rays_entities=0: must be a whole number >= 1; e.g. task.n_lidar_rays_entities=15\."),
+    "no covering range": (["task=vmas/discovery_lidar", "task.covering_range=-1"], r"task.covering_range=-1.0: must be a number > 0; e.g. task.covering_range=0.25\."),
+    "more agents per target than agents": (["task=vmas/discovery_lidar", "task.agents_per_target=9"], r"task.agents_per_target=9 is more than task.n_agents=8: no target could ever be covered"),
+    "an obstacle density past 1": (["task=pogema/lifelong", "task.density=1.5"], r"task.density=1.5: must be a number in \[0, 1\); e.g. task.density=0.3\."),
+    "an unknown collision system": (["task=pogema/lifelong", "task.collision_system=bumper"], r"task.collision_system='bumper': must be one of soft, priority, block_both; e.g. task.collision_system=soft\."),
+    "an unknown reward": (["task=pogema/lifelong", "task.reward=coins"], r"task.reward='coins': must be one of path, goal"),
+    "a map seed numpy refuses": (["task=pogema/lifelong", "task.seed=-1"], r"task.seed=-1: must be a whole number in \[0, 2\*\*32\); e.g. task.seed=0\."),
+    "no observation radius": (["task=pogema/lifelong", "task.obs_radius=0"], r"task.obs_radius=0: must be a whole number >= 1; e.g. task.obs_radius=5\."),
 }
 
 
@@ -243,14 +255,14 @@ def test_scratch_folders_of_dead_runs_are_removed(tmp_path):
     assert not list(run.folder.parent.glob("*.tmp*"))
 
 
-def test_a_read_only_cache_names_the_variable(tmp_path, monkeypatch, untouched):
+def test_a_read_only_cache_names_the_setting(tmp_path, monkeypatch, untouched):
     from pathlib import Path
 
     def refuse(self, *args, **kwargs):
         raise PermissionError(13, "Permission denied", str(self))
 
     monkeypatch.setattr(Path, "mkdir", refuse)  # root ignores chmod; refuse as a read-only disk does
-    with pytest.raises(PermissionError, match="is not writable: point BENCHMARL_MATES_CACHE"):
+    with pytest.raises(PermissionError, match=r"read_only \(solo.cache_dir\) is not writable: point solo.cache_dir at a writable folder"):
         solo_run(tmp_path, cache=tmp_path / "read_only").checkpoint()
 
 
@@ -387,3 +399,140 @@ def test_the_reproduce_scripts_count_the_cores_not_omp_threads():
     done = subprocess.run(["bash", "-c", f"source {common} --scale ci; echo $CORES"], capture_output=True,
                           text=True, timeout=60, env={**os.environ, "OMP_NUM_THREADS": "1"})
     assert int(done.stdout.split()[-1]) == len(os.sched_getaffinity(0))
+
+
+def test_a_pogema_window_wider_than_its_map_costs_one_line_before_it_starts(capsys):
+    from benchmarl_mates.compose import compose_config
+    from benchmarl_mates.hydra_callbacks import check_job_task
+
+    check_job_task(compose_config(["algorithm=ippo", "model=mates", "task=pogema/lifelong", "task.size=12", "task.obs_radius=20"]))
+    (line,) = [line for line in capsys.readouterr().out.splitlines() if "obs_radius" in line]
+    assert line.startswith("[benchmarl-mates] task.obs_radius=20: a 41 x 41 window on a 12 x 12 map")
+    assert "13.9x the cells of the paper's 11 x 11" in line and "task.obs_radius=5 is the widest window within the map" in line
+
+
+@pytest.mark.parametrize("setting", ["solo.cache_dir", "BENCHMARL_MATES_CACHE"])
+@pytest.mark.parametrize("fault", ["a file", "under a file"])
+def test_a_cache_that_is_a_file_or_cannot_be_made_names_its_setting(tmp_path, monkeypatch, setting, fault):
+    (tmp_path / "plain_file").write_text("")
+    cache = tmp_path / "plain_file" if fault == "a file" else tmp_path / "plain_file" / "cache"
+    overrides = ci_overrides(tmp_path, "mates", "vmas/navigation")
+    if setting == "solo.cache_dir":
+        overrides.append(f"solo.cache_dir={cache}")
+    else:
+        monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(cache))
+    why = "is a file, not a folder" if fault == "a file" else r"cannot be created \(Not a directory\)"
+    with pytest.raises(OSError, match=rf"The solo cache {cache} \({setting}\) {why}: point {setting} at a writable folder\."):
+        experiment_from_overrides(overrides)
+
+
+def test_the_default_cache_names_the_variable_to_set(tmp_path, monkeypatch):
+    from benchmarl_mates.prerequisites.cache import check_cache_dir
+
+    (tmp_path / "plain_file").write_text("")
+    with pytest.raises(OSError, match=r"\(the default cache\) is a file, not a folder: set BENCHMARL_MATES_CACHE \(or solo.cache_dir\) to a writable folder"):
+        check_cache_dir(tmp_path / "plain_file", "the default cache", "solo")
+
+
+def test_stale_scratch_folders_of_any_entry_are_cleared(tmp_path, capsys):
+    run = solo_run(tmp_path, cache=tmp_path / "cache")
+    run.checkpoint()
+    other = run.cache_dir / "expert" / "another-key.tmpsomehost_999999999"  # a dead local process? no: another host
+    dead = run.cache_dir / "solo" / f"some-other-key.tmp{__import__('socket').gethostname()}_999999999"
+    for folder in (other, dead):
+        folder.mkdir(parents=True)
+    run.checkpoint()  # a lookup of another entry
+    assert not dead.exists() and other.exists()  # another host's is kept while it is recent
+    assert f"removed {dead}: the scratch folder of a run that is gone" in capsys.readouterr().out
+
+
+def test_a_model_checkpoint_of_another_task_names_model_checkpoint(tmp_path):
+    checkpoint = solo_run(tmp_path, cache=tmp_path / "other", n_lidar_rays=8).checkpoint()
+    with pytest.raises(CheckpointError, match=r"Point model.checkpoint at a checkpoint of this task's single-agent counterpart"):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"model.checkpoint={checkpoint}"))
+
+
+def test_a_users_unreadable_checkpoint_is_told_to_point_elsewhere_not_to_delete_it(tmp_path):
+    bad = tmp_path / "mine" / "checkpoint_100.pt"
+    bad.parent.mkdir()
+    bad.write_bytes(b"not a checkpoint")
+    with pytest.raises(CheckpointError, match=r"(is not a readable checkpoint|cannot be read as plain tensors).*: point solo.checkpoint at a readable BenchMARL .*, or leave it unset") as error:
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.checkpoint={bad}"))
+    assert "delete" not in str(error.value)
+
+
+def test_a_cached_checkpoint_gone_missing_speaks_of_the_cache(tmp_path, capsys):
+    run = solo_run(tmp_path, cache=tmp_path / "cache")
+    run.checkpoint().unlink()
+    capsys.readouterr()
+    assert run.cached_checkpoint() is None
+    printed = capsys.readouterr().out
+    assert f"solo cache entry {run.folder}: Checkpoint not found" in printed and "the cache entry is trained again" in printed
+    assert "solo.checkpoint" not in printed  # nothing of the user's was set
+
+
+def test_the_evaluator_names_a_recorded_prerequisite_that_is_gone(tmp_path):
+    import json
+
+    from benchmarl_mates.evaluate import run_overrides
+
+    folder = tmp_path / "run" / "experiment"
+    (tmp_path / "run" / ".hydra").mkdir(parents=True)
+    folder.mkdir()
+    (tmp_path / "run" / ".hydra" / "overrides.yaml").write_text("- algorithm=ippo\n- task=vmas/navigation\n- model=mates\n")
+    (tmp_path / "run" / ".hydra" / "hydra.yaml").write_text(
+        "hydra:\n  job:\n    config_name: config\n  runtime:\n    choices:\n      algorithm: ippo\n      task: vmas/navigation\n")
+    (folder / "prerequisites.json").write_text(json.dumps({"solo": str(tmp_path / "gone.pt")}))
+    with pytest.raises(CheckpointError, match=r"Checkpoint not found: .*gone.pt: it is the solo checkpoint this run was built on "
+                                              r"\(recorded in .*prerequisites.json\); the run is rebuilt from it, so restore the file"):
+        run_overrides(folder)
+
+
+@pytest.mark.parametrize("arguments,message", [
+    (["--n-agents", "2", "2", "2"], "argument --n-agents: 2 given more than once; give each team size once"),
+    (["--seed", "-1"], "argument --seed: must lie in [0, 2**32) (what numpy takes), got -1"),
+    (["--seed", str(2**32)], "argument --seed: must lie in [0, 2**32) (what numpy takes), got 4294967296"),
+    (["--device", "cuda:7"], "argument --device: cuda:7: this machine has"),
+    (["--device", "gpu0"], "argument --device: 'gpu0' is not a torch device (e.g. cpu, cuda, cuda:1)"),
+])
+def test_the_evaluator_checks_its_arguments(arguments, message, capsys):
+    from benchmarl_mates.evaluate import main
+
+    with pytest.raises(SystemExit):
+        main(["--overrides", "algorithm=ippo", "model=random", "task=vmas/navigation", *arguments])
+    assert message in capsys.readouterr().err
+
+
+def test_the_evaluator_refuses_an_out_that_is_a_file(tmp_path, capsys):
+    from benchmarl_mates.evaluate import main
+
+    (tmp_path / "results").write_text("")
+    with pytest.raises(SystemExit):
+        main(["--overrides", "algorithm=ippo", "model=random", "task=vmas/navigation", "--out", str(tmp_path / "results")])
+    assert f"argument --out: {tmp_path / 'results'} is a file: give a folder for the results" in capsys.readouterr().err
+
+
+def test_the_evaluator_refuses_a_folder_of_several_runs_naming_them(tmp_path, capsys):
+    from benchmarl_mates.evaluate import main
+
+    for run in ("first", "second"):
+        (tmp_path / run / "checkpoints").mkdir(parents=True)
+        (tmp_path / run / "checkpoints" / "checkpoint_600.pt").write_bytes(b"")
+    with pytest.raises(SystemExit):
+        main([str(tmp_path)])
+    err = capsys.readouterr().err
+    assert f"holds the checkpoints of 2 runs ({tmp_path / 'first'}, {tmp_path / 'second'}): give one run's folder or checkpoint" in err
+
+
+@pytest.mark.parametrize("out,message", [
+    ("a_file", "--out {out} is a file: give a folder for the runs and figures"),
+    ("a_file/below", "--out {out} cannot be written (a file on its path, or no permission): give a writable folder"),
+])
+def test_the_reproduce_scripts_check_their_out_folder(tmp_path, out, message):
+    import subprocess
+    from pathlib import Path
+
+    (tmp_path / "a_file").write_text("")
+    script = Path(__file__).parents[1] / "reproduce" / "fig2.sh"
+    done = subprocess.run(["bash", str(script), "--out", str(tmp_path / out)], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and message.format(out=tmp_path / out) in done.stderr

@@ -14,10 +14,10 @@ from benchmarl_mates.evaluate import (
 )
 
 
-def _hydra_run(tmp_path, *overrides):
+def _hydra_run(tmp_path, *overrides, algorithm="ippo"):
     run = tmp_path / "run"
     subprocess.run(
-        [sys.executable, "-m", "benchmarl.run", "algorithm=ippo", "task=vmas/navigation", "experiment=ci",
+        [sys.executable, "-m", "benchmarl.run", f"algorithm={algorithm}", "task=vmas/navigation", "experiment=ci",
          *overrides, f"hydra.run.dir={run}"],
         cwd=tmp_path, check=True, capture_output=True, timeout=900, env=dict(os.environ),
     )
@@ -50,6 +50,27 @@ def test_a_run_is_evaluated_at_other_team_sizes_without_training(tmp_path, solo_
         assert all(stats["n"] == 3 and len(stats["values"]) == 3 for stats in row.values())
     assert (out / "team_sizes.csv").read_text().startswith("n_agents,metric,mean,ci95,n")
     assert (out / "team_sizes.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize("algorithm,extra", [
+    ("mappo", []), pytest.param("qmix", ["experiment.prefer_continuous_actions=false"], marks=pytest.mark.slow),
+])
+def test_a_centralised_critic_or_mixer_stays_behind_at_other_team_sizes(tmp_path, algorithm, extra):
+    """What a centralised critic (or QMIX's mixer) reads grows with the team: at another
+    size the policy's tensors load alone, exactly, and the policy is evaluated."""
+    run = _hydra_run(tmp_path, "model=mates", *extra, algorithm=algorithm)
+    checkpoint = latest_checkpoint(run)
+    overrides = run_overrides(checkpoint.parent.parent)[0]
+    experiment = experiment_from_overrides([*overrides, "task.n_agents=5", f"experiment.save_folder={tmp_path}"])
+    load_policy(experiment, checkpoint)
+    saved = load_checkpoint(checkpoint)["loss_agents"]
+    policy = "actor_network_params." if algorithm == "mappo" else "local_value_network_params."
+    loaded = experiment.losses["agents"].state_dict()
+    shared = [k for k, v in saved.items() if k.startswith(policy) and isinstance(v, torch.Tensor)]
+    assert shared and all(torch.equal(loaded[k], saved[k]) for k in shared)
+    main([str(run), "--n-agents", "2", "5", "--episodes", "2"])
+    (out,) = run.glob("*/team_sizes")
+    assert sorted(json.loads((out / "team_sizes.json").read_text())["metrics"]) == ["2", "5"]
 
 
 def test_the_loaded_policy_is_the_trained_one_at_another_team_size(tmp_path):

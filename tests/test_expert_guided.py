@@ -131,7 +131,7 @@ def test_an_expert_of_another_task_is_refused(tmp_path):
 
 
 def test_a_missing_expert_checkpoint_is_refused(tmp_path):
-    with pytest.raises(CheckpointError, match="Checkpoint not found.*expert.checkpoint unset.*Classic MARL trained on the multi-agent task"):
+    with pytest.raises(CheckpointError, match="Checkpoint not found.*point expert.checkpoint at .* of one expert run \\(Classic MARL trained on the multi-agent task\\), or leave it unset"):
         _build(tmp_path, "r2bc", "ippo", "vmas/navigation", f"expert.checkpoint={tmp_path}/none.pt")
 
 

@@ -98,3 +98,6 @@ def test_a_run_with_overrides_beyond_its_place_is_labelled_as_a_variant(tmp_path
     # a scale beyond ci and mini names its cells with the frames it composed
     assert run("model=mates", "seed=0", scale="long").cell == "IPPO vmas/navigation, 600,000 frames"
     assert run("model=mates", "seed=0").cell == "IPPO vmas/navigation"
+    # discrete actions on VMAS (the Q-value algorithms) are a cell of their own, not a try
+    discrete = run("model=mates", "seed=0", "experiment.prefer_continuous_actions=false", placed=("algorithm=iql", "task=vmas/navigation"))
+    assert discrete.cell == "IQL vmas/navigation, discrete actions" and discrete.method == "MATES" and not discrete.is_try

@@ -149,8 +149,10 @@ class MatesAlgorithm:
         if loading:
             narrower = all(c.widens_solo_inputs() for c in loading)
             # a checkpoint set on a model config (model.checkpoint=...) is checked like solo.checkpoint
-            for given in sorted({c.checkpoint for c in loading if c.checkpoint is not None}):
-                self.solo_checkpoint(task, narrower, given=given)
+            for config in loading:
+                if config.checkpoint is not None:
+                    setting = "model.checkpoint" if config is self.model_config else "critic_model.checkpoint"
+                    self.solo_checkpoint(task, narrower, given=config.checkpoint, given_as=setting)
             unset = [c for c in loading if c.checkpoint is None]
             if unset:
                 checkpoint = self.solo_checkpoint(task, narrower)
@@ -175,15 +177,18 @@ class MatesAlgorithm:
         path = Path(self.experiment.folder_name) / PREREQUISITES_FILE
         write_text_atomically(path, json.dumps(self.prerequisites, indent=1))
 
-    def solo_checkpoint(self, task: str, narrower_observation: bool = False, given: Optional[str] = None) -> str:
-        """``given``, else ``solo.checkpoint`` if set, else the solo phase's (trained now or
-        reused), checked against this run (``prerequisites.settings.resolve_checkpoint``)."""
+    def solo_checkpoint(self, task: str, narrower_observation: bool = False, given: Optional[str] = None,
+                        given_as: Optional[str] = None) -> str:
+        """``given`` (by the setting ``given_as``), else ``solo.checkpoint`` if set, else the
+        solo phase's (trained now or reused), checked against this run
+        (``prerequisites.settings.resolve_checkpoint``)."""
         settings = self.solo if given is None else dataclasses.replace(self.solo, checkpoint=given)
         phase = self._solo_phase(task) if not settings.checkpoint or task in PROFILES else None
         return resolve_checkpoint(
             "solo",
             settings,
             phase,
+            given_as=given_as,
             groups=list(self.group_map),
             observation=spec_shapes(self.observation_spec),
             action=spec_shapes(self.action_spec),

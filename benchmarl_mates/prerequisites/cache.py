@@ -3,10 +3,11 @@ written without two processes clashing.
 
 An entry is a folder ``<cache>/<kind>/<key>``. It is written into a scratch folder
 ``<key>.tmp<host>_<pid>`` and renamed when complete, so a reader sees a whole entry or none.
-Scratch folders of processes that are gone are removed; a process that finds another live
-one writing the same entry (parallel jobs of a sweep, hosts sharing a cache on a cluster)
-waits for it and then reuses its result. Before an entry is written, the free space is
-checked against what it needs.
+Scratch folders of processes that are gone are removed, whatever their entry, each time an
+entry is looked up; a process that finds another live one writing the same entry (parallel
+jobs of a sweep, hosts sharing a cache on a cluster) waits for it and then reuses its result.
+Before an entry is written, the free space is checked against what it needs. A cache path
+that is a file, or cannot be made, is refused naming the setting that chose it.
 """
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ import shutil
 import socket
 import time
 from pathlib import Path
-from typing import List
+from typing import List, Optional
 
 import torch
 
@@ -49,6 +50,28 @@ def saved_bytes(state) -> int:
     counter = _ByteCounter()
     torch.save(state, counter)
     return counter.count
+
+
+def cache_setting(kind: str, cache_dir: Optional[str]) -> str:
+    """The setting that chose the cache: ``<kind>.cache_dir``, ``$BENCHMARL_MATES_CACHE`` or
+    the default (``None`` ``cache_dir``), as the errors name it."""
+    if cache_dir is not None:
+        return f"{kind}.cache_dir"
+    return CACHE_VARIABLE if CACHE_VARIABLE in os.environ else "the default cache"
+
+
+def check_cache_dir(path: Path, setting: str, kind: str) -> None:
+    """Refuses a cache ``path`` that is a file or cannot be made, naming ``setting``."""
+    fix = (f"point {setting} at a writable folder" if setting != "the default cache"
+           else f"set {CACHE_VARIABLE} (or {kind}.cache_dir) to a writable folder")
+    if path.exists() and not path.is_dir():
+        raise OSError(f"The {kind} cache {path} ({setting}) is a file, not a folder: {fix}.")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except PermissionError:
+        raise PermissionError(f"The {kind} cache {path} ({setting}) is not writable: {fix}.") from None
+    except OSError as error:
+        raise OSError(f"The {kind} cache {path} ({setting}) cannot be created ({error.strerror or error}): {fix}.") from None
 
 
 def _process_alive(pid: int) -> bool:
@@ -105,14 +128,20 @@ class CacheEntry:
             time.sleep(WAIT_POLL_S)
             others = self._others_writing()
 
+    def clear_stale(self) -> None:
+        """Removes the scratch folders of every entry of the cache whose process is gone,
+        each named (a killed run leaves its scratch behind)."""
+        for stale in self.cache_dir.glob("*/*.tmp*"):
+            if stale.is_dir() and not _scratch_alive(stale):
+                shutil.rmtree(stale, ignore_errors=True)
+                print(f"[benchmarl-mates] removed {stale}: the scratch folder of a run that is gone", flush=True)
+
     def scratch(self) -> Path:
         """A fresh scratch folder of this process; those of dead processes are removed first."""
         parent = self.folder.parent
         try:
             parent.mkdir(parents=True, exist_ok=True)
-            for stale in parent.glob(f"{self.folder.name}.tmp*"):
-                if not _scratch_alive(stale):
-                    shutil.rmtree(stale, ignore_errors=True)
+            self.clear_stale()
             scratch = parent / f"{self.folder.name}.tmp{_scratch_owner()}"
             shutil.rmtree(scratch, ignore_errors=True)
             scratch.mkdir()

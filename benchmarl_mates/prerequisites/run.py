@@ -26,7 +26,7 @@ from benchmarl.experiment import Experiment, ExperimentConfig
 
 from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
 from benchmarl_mates.models.solo_network import model_config_from_dict
-from benchmarl_mates.prerequisites.cache import CacheEntry, default_cache_dir, saved_bytes
+from benchmarl_mates.prerequisites.cache import CACHE_VARIABLE, CacheEntry, check_cache_dir, default_cache_dir, saved_bytes
 from benchmarl_mates.prerequisites.selection import BestEvaluationCheckpoint, check_selection
 
 #: Experiment fields that change where and how a run is logged, not its weights.
@@ -100,6 +100,7 @@ class PrerequisiteRun:
         experiment_config: training settings (frames, lr, batches).
         seed: the seed.
         cache_dir: where runs are kept.
+        cache_setting: the setting that chose ``cache_dir``, as the errors name it.
         retrain: train again even if the cache holds the run.
         select: which checkpoint the run keeps, ``last`` or ``best`` (of its evaluations;
             ``prerequisites/selection.py``).
@@ -114,6 +115,7 @@ class PrerequisiteRun:
     experiment_config: ExperimentConfig
     seed: int
     cache_dir: Path = dataclasses.field(default_factory=default_cache_dir)
+    cache_setting: str = CACHE_VARIABLE
     retrain: bool = False
     select: str = "last"
 
@@ -190,19 +192,17 @@ class PrerequisiteRun:
             )
             return None
         try:
-            load_checkpoint(checkpoint)
+            load_checkpoint(checkpoint, fix="the cache entry is trained again")
         except CheckpointError as error:
-            print(
-                f"[benchmarl-mates] {self.kind} cache entry {self.folder}: {error} "
-                "Training it again.",
-                flush=True,
-            )
+            print(f"[benchmarl-mates] {self.kind} cache entry {self.folder}: {error}", flush=True)
             return None
         return checkpoint
 
     def checkpoint(self) -> Path:
         """The run's checkpoint: reused from the cache (after waiting for another process
         that is training it), else trained now (and cached)."""
+        check_cache_dir(self.cache_dir, self.cache_setting, self.kind)  # a file, or a folder that cannot be made
+        self.entry.clear_stale()
         if not self.retrain:
             self.entry.wait_for_others()
             cached = self.cached_checkpoint()

@@ -15,9 +15,9 @@ from typing import Any, Dict, List, Optional, Sequence
 import numpy as np
 import torch
 
-from benchmarl_mates.checkpoints import agents_held, CheckpointError, critic_kind, network_state
+from benchmarl_mates.checkpoints import agents_held, CheckpointError, critic_kind, load_checkpoint, network_state
 from benchmarl_mates.option_checks import check_options
-from benchmarl_mates.prerequisites.cache import default_cache_dir
+from benchmarl_mates.prerequisites.cache import cache_setting, default_cache_dir
 from benchmarl_mates.prerequisites.run import find_record, PrerequisiteRun
 from benchmarl_mates.prerequisites.selection import check_selection
 
@@ -86,6 +86,9 @@ RUN_KINDS = {
     "expert": "Classic MARL trained on the multi-agent task",
 }
 
+#: what a checkpoint of each kind was trained on, for the errors
+TRAINED_ON = {"solo": "this task's single-agent counterpart", "expert": "this task"}
+
 #: an example override of each config a prerequisite run may override, for the error
 EXAMPLE_OVERRIDES = {"experiment": "max_n_frames=600000", "algorithm": "entropy_coef=0.0"}
 
@@ -115,29 +118,35 @@ def configured_run(kind: str, settings: RunSettings, **fields) -> PrerequisiteRu
             "experiment_config": with_overrides(fields["experiment_config"], settings.experiment, f"{kind}.experiment"),
         },
         cache_dir=settings.cache_path(),
+        cache_setting=cache_setting(kind, settings.cache_dir),
         retrain=settings.retrain,
         select=settings.select,
     )
 
 
 def resolve_checkpoint(
-    kind: str, settings: RunSettings, run: Optional[PrerequisiteRun], **checks
+    kind: str, settings: RunSettings, run: Optional[PrerequisiteRun], given_as: Optional[str] = None, **checks
 ) -> str:
     """The checkpoint of the ``kind`` prerequisite: ``settings.checkpoint`` if given, else
     ``run``'s (trained now or reused, the caller's random state untouched), checked against
     ``run`` by :func:`check_prerequisite_checkpoint` (``checks``: its other arguments).
-    ``run`` may be ``None`` only with a given checkpoint (a task without a profile)."""
+    ``run`` may be ``None`` only with a given checkpoint (a task without a profile).
+    ``given_as``: the setting that gave the checkpoint (default ``<kind>.checkpoint``), which
+    the errors name; a checkpoint from the cache has its errors speak of the cache."""
+    setting = given_as or f"{kind}.checkpoint"
     checkpoint = settings.checkpoint or None  # <kind>.checkpoint= (empty) means: train
-    if checkpoint is not None and not Path(checkpoint).expanduser().is_file():
-        raise CheckpointError(
-            f"Checkpoint not found: {checkpoint}. Leave {kind}.checkpoint unset to train (or "
-            f"reuse) the {kind} run ({RUN_KINDS[kind]}), or point it at a BenchMARL "
-            "checkpoints/checkpoint_<frames>.pt of one."
-        )
-    if checkpoint is None:
+    if checkpoint is not None:
+        load_checkpoint(checkpoint, fix=(
+            f"point {setting} at a readable BenchMARL checkpoints/checkpoint_<frames>.pt of one {kind} run "
+            f"({RUN_KINDS[kind]}), or leave it unset to train (or reuse) the {kind} run"))
+        fix = (f"Point {setting} at a checkpoint of {TRAINED_ON[kind]} and algorithm, or leave it unset "
+               f"to train (or reuse) the matching {kind} run.")
+    else:
         with preserved_random_state():
             checkpoint = str(run.checkpoint())
-    check_prerequisite_checkpoint(checkpoint, run, kind=kind, **checks)
+        fix = (f"The {kind} cache entry {run.folder} does not match this run (its record was changed or "
+               f"written by another version): train it again with {kind}.retrain=true, or delete that folder.")
+    check_prerequisite_checkpoint(checkpoint, run, kind=kind, fix=fix, **checks)
     return checkpoint
 
 
@@ -159,6 +168,7 @@ def check_prerequisite_checkpoint(
     kind: str = "solo",
     team_key: Optional[str] = None,
     q_networks: Optional[int] = None,
+    fix: Optional[str] = None,
 ) -> None:
     """Refuses a prerequisite checkpoint that was not trained for this run, before any model
     is built (``kind="solo"``; ``kind="expert"`` with the team's ``agents``: an
@@ -172,13 +182,11 @@ def check_prerequisite_checkpoint(
     ``team_key`` (an expert's): that task config field may differ. A parameter-shared expert
     labels the agents of any team the same way (the team-size evaluation of an R2BC run
     rebuilds it at other sizes). ``q_networks`` (ISAC's): the critic must be that many
-    stacked Q-networks, one per slot of SAC's loss.
+    stacked Q-networks, one per slot of SAC's loss. ``fix``: what each refusal asks for
+    (default: speaks of ``<kind>.checkpoint``).
     """
-    trained_on = "this task's single-agent counterpart" if kind == "solo" else "this task"
-    fix = (
-        f"Leave {kind}.checkpoint unset to train (or reuse) the matching {kind} run, or pass "
-        f"a checkpoint of {trained_on} and algorithm."
-    )
+    fix = fix or (f"Leave {kind}.checkpoint unset to train (or reuse) the matching {kind} run, or pass "
+                  f"a checkpoint of {TRAINED_ON[kind]} and algorithm.")
     record = find_record(checkpoint)
     if record is None:
         for group in groups:
@@ -188,7 +196,7 @@ def check_prerequisite_checkpoint(
                     f"{checkpoint} holds the experience of {held} agents in group '{group}' "
                     f"(its replay buffer), but {'a solo policy is trained alone' if kind == 'solo' else f'this team has {agents}'}. {fix}"
                 )
-        _check_q_networks(checkpoint, groups, q_networks, kind)
+        _check_q_networks(checkpoint, groups, q_networks, kind, fix)
         return
     held = record.get("key", {}).get("kind")
     if held is not None and held != kind:
@@ -215,12 +223,12 @@ def check_prerequisite_checkpoint(
                 f"The {kind} checkpoint {checkpoint} was trained on {name}s of per-agent shape "
                 f"{record[name]}, this run has {shapes}. {fix}"
             )
-    _check_q_networks(checkpoint, groups, q_networks, kind)
+    _check_q_networks(checkpoint, groups, q_networks, kind, fix)
 
 
-def _check_q_networks(checkpoint: str, groups: Sequence[str], n: Optional[int], kind: str) -> None:
-    """Refuses Q-networks that are not ``n`` stacked ones (``n=None``: no check). A
-    state-value critic is left to the solo network's own check, which names it."""
+def _check_q_networks(checkpoint: str, groups: Sequence[str], n: Optional[int], kind: str, fix: str) -> None:
+    """Refuses Q-networks that are not ``n`` stacked ones (``n=None``: no check), ending
+    with ``fix``. A state-value critic is left to the solo network's own check, which names it."""
     for group in groups if n is not None else []:
         if critic_kind(checkpoint, group) != "qvalue":
             continue
@@ -230,6 +238,5 @@ def _check_q_networks(checkpoint: str, groups: Sequence[str], n: Optional[int], 
         raise CheckpointError(
             f"The {kind} critic in {checkpoint} is not SAC's {n} stacked Q-networks "
             f"(its tensors have shapes {sorted({tuple(v.shape) for v in critic.values()})}): "
-            f"it was trained with another algorithm. Train the {kind} run with "
-            f"algorithm=isac (leave {kind}.checkpoint unset) or pass an ISAC {kind} checkpoint."
+            f"it was trained with another algorithm than ISAC. {fix}"
         )

@@ -55,6 +55,8 @@ PLACING = ("scale", "algorithm", "task", "model", "model.adapter_init", "seed")
 #: the scales whose budget a cell's name leaves out (the results' first cells); another
 #: scale's cells are named with their frames, as a run given experiment.max_n_frames is
 UNNAMED_SCALES = ("ci", "mini")
+#: the action space a run chose: discrete actions on VMAS name a cell of their own (IQL, VDN, QMIX)
+ACTIONS = "experiment.prefer_continuous_actions"
 #: overrides of the budget: the frames name the cell; how often it is evaluated names nothing
 BUDGET = ("experiment.max_n_frames", "experiment.evaluation_interval")
 
@@ -73,7 +75,7 @@ class Run:
         model = choices["model"]
         name = METHOD_NAMES.get(model, model)
         variant = [overrides["model.adapter_init"]] if "model.adapter_init" in overrides else []
-        beyond = [k for k in overrides if k not in PLACING + BUDGET and not k.startswith(("reproduce.", "task."))]
+        beyond = [k for k in overrides if k not in PLACING + BUDGET + (ACTIONS,) and not k.startswith(("reproduce.", "task."))]
         variant += [f"{k}={overrides[k]}" for k in beyond]
         self.method = f"{name} ({', '.join(variant)})" if variant else name
         self.base_method = name
@@ -83,6 +85,8 @@ class Run:
         if frames is None and overrides.get("scale") not in UNNAMED_SCALES:
             frames = OmegaConf.load(folder / ".hydra" / "config.yaml").experiment.max_n_frames
         self.budget = f", {int(frames):,} frames" if frames else ""
+        if str(overrides.get(ACTIONS, "true")).lower() == "false":
+            self.budget += ", discrete actions"
         self.experiment = Path(self.status["experiment"])
 
     @property

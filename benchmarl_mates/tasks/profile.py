@@ -7,7 +7,7 @@ BenchMARL task name ("env/task"), and algorithms ask it (``profile_of``).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Callable, Dict, List, Optional, Tuple
+from typing import Any, Callable, Dict, List, Mapping, Optional, Tuple
 
 import torch
 
@@ -48,9 +48,13 @@ class TaskProfile:
         headline: the name of the paper's metric among them (the one its figures plot).
         team_key: the task config field that holds the team size.
         eval_team_sizes: the team sizes of the paper's team-size figures.
-        check_config: raises, naming the field and a valid value, on a task config the
-            environment would reject with a bare assertion (run before the env is built,
-            after the team size check that every task gets, ``require_team``).
+        fields: ``{field: rule}`` of the task config (rules of ``option_checks.RULES``, or
+            a tuple of the allowed values), each checked as ``task.<field>`` before the env
+            is built, after the team size check that every task gets (``require_team``).
+        optional_fields: those of ``fields`` that may be ``null``.
+        check_config: raises, naming the fields and a valid value, on what ``fields`` cannot
+            say (one field against another); may print one line on a valid config whose
+            cost is far beyond the paper's.
         neighbours: (task config, per-agent observation shape) -> a bool tensor of that
             shape, True where the observation holds N_i (what the multi-agent task adds
             about other agents); ``None``: the task does not say, so no solo view.
@@ -64,6 +68,8 @@ class TaskProfile:
     headline: str
     team_key: str = "n_agents"
     eval_team_sizes: Tuple[int, ...] = (2, 4, 8, 12, 16)
+    fields: Mapping[str, Any] = field(default_factory=dict)
+    optional_fields: Tuple[str, ...] = ()
     check_config: Callable[[Dict[str, Any]], None] = field(default=lambda config: None)
     neighbours: Optional[Callable[[Dict[str, Any], Tuple[int, ...]], torch.Tensor]] = None
     inspection: Optional[FeatureView] = None

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from typing import Dict
 
+from benchmarl_mates.option_checks import check_options
 from benchmarl_mates.tasks.pogema.task import LIFELONG_PROFILE
 from benchmarl_mates.tasks.profile import require_team, TaskProfile
 from benchmarl_mates.tasks.vmas import DISCOVERY_LIDAR_PROFILE, DISCOVERY_HINT, NAVIGATION_PROFILE
@@ -29,9 +30,25 @@ def profile_of(name: str) -> TaskProfile:
     )
 
 
+#: the default config of each task with a profile, as its yaml (or its plugin) gives it
+DEFAULTS: Dict[str, Dict] = {}
+
+
+def task_defaults(name: str) -> Dict:
+    """Task ``name``'s default config (read once)."""
+    if name not in DEFAULTS:
+        from benchmarl.environments import task_config_registry
+
+        DEFAULTS[name] = dict(task_config_registry[name].get_from_yaml().config)
+    return DEFAULTS[name]
+
+
 def check_task_config(name: str, config: Dict) -> None:
-    """Checks the team size and runs task ``name``'s config check if the package knows
-    the task (else nothing)."""
+    """Checks the team size, every field of the profile's ``fields`` as ``task.<field>`` and
+    runs its config check, if the package knows task ``name`` (else nothing)."""
     if name in PROFILES:
-        require_team(config, PROFILES[name].team_key, name)
-        PROFILES[name].check_config(config)
+        profile = PROFILES[name]
+        require_team(config, profile.team_key, name)
+        check_options("task", config, {k: v for k, v in profile.fields.items() if k in config},
+                      optional=profile.optional_fields, examples=task_defaults(name))
+        profile.check_config(config)

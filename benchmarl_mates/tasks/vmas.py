@@ -167,12 +167,26 @@ def check_navigation(config: Dict[str, Any]) -> None:
 
 
 def check_discovery(config: Dict[str, Any]) -> None:
-    """Targets to cover."""
-    if config["n_targets"] < 1 or config["agents_per_target"] < 1:
+    """Targets a team of this size can cover."""
+    if config["agents_per_target"] > config["n_agents"]:
         raise ValueError(
-            f"task.n_targets={config['n_targets']}, task.agents_per_target="
-            f"{config['agents_per_target']}: both must be 1 or more (the paper: 7 and 2)."
+            f"task.agents_per_target={config['agents_per_target']} is more than task.n_agents="
+            f"{config['n_agents']}: no target could ever be covered; set it to at most the team size "
+            "(this package's default: 1)."
         )
+
+
+#: the task fields of BenchMARL's Navigation, checked as task.<field> (option_checks.RULES)
+NAVIGATION_FIELDS = {
+    "max_steps": "count", "n_agents": "count", "collisions": "bool", "agents_with_same_goal": "count",
+    "split_goals": "bool", "observe_all_goals": "bool", "shared_rew": "bool", "lidar_range": "positive",
+    "agent_radius": "positive", "n_lidar_rays": "count",
+}
+DISCOVERY_FIELDS = {
+    "max_steps": "count", "n_agents": "count", "n_targets": "count", "lidar_range": "positive",
+    "covering_range": "positive", "agents_per_target": "count", "targets_respawn": "bool", "shared_reward": "bool",
+    "use_agent_lidar": "bool", "n_lidar_rays_entities": "count", "n_lidar_rays_agents": "count",
+}
 
 
 NAVIGATION_PROFILE = TaskProfile(
@@ -180,6 +194,7 @@ NAVIGATION_PROFILE = TaskProfile(
     solo_network=benchmarl_mlp,
     episode_metrics=navigation_episode,
     headline="steps_to_complete",
+    fields=NAVIGATION_FIELDS,
     check_config=check_navigation,
     neighbours=navigation_neighbours,
     inspection=FeatureView(navigation_groups, navigation_distance, goal=lambda observation: observation[..., 4:6]),
@@ -189,6 +204,7 @@ DISCOVERY_LIDAR_PROFILE = TaskProfile(
     solo_network=benchmarl_mlp,
     episode_metrics=discovery_episode,
     headline="targets_covered",
+    fields=DISCOVERY_FIELDS,
     check_config=check_discovery,
     neighbours=discovery_neighbours,
     inspection=FeatureView(discovery_groups, discovery_distance),

@@ -21,7 +21,7 @@ from benchmarl.utils import _read_yaml_config, DEVICE_TYPING
 
 from benchmarl_mates.conf_dir import CONF_DIR
 from benchmarl_mates.tasks.common import PackageTask
-from benchmarl_mates.tasks.pogema.env import PogemaLifelongEnv
+from benchmarl_mates.tasks.pogema.env import PogemaLifelongEnv, REWARDS
 from benchmarl_mates.tasks.profile import FeatureView, TaskProfile
 
 
@@ -128,6 +128,30 @@ def lifelong_distance(config: Dict[str, Any], observation: torch.Tensor) -> torc
     return torch.where(agents, cells, torch.full_like(cells, float("inf"))).flatten(-2).amin(-1)
 
 
+#: the task fields of task=pogema/lifelong, checked as task.<field> (option_checks.RULES)
+LIFELONG_FIELDS = {
+    "num_agents": "count", "size": "count", "density": "fraction", "map_name": "text", "num_maps": "count",
+    "obs_radius": "count", "episode_length": "count", "collision_system": ("soft", "priority", "block_both"),
+    "reward": REWARDS, "path_reward": "nonnegative", "seed": "seed",
+}
+#: the paper's observation window (obs_radius 5)
+PAPER_WINDOW = 11
+
+
+def check_lifelong(config: Dict[str, Any]) -> None:
+    """One line on a window wider than the map: valid, but every observation grows with it."""
+    window = 2 * config["obs_radius"] + 1
+    if config.get("map_name") is None and window > config["size"]:
+        print(
+            f"[benchmarl-mates] task.obs_radius={config['obs_radius']}: a {window} x {window} window on a "
+            f"{config['size']} x {config['size']} map sees no more than the map, yet makes every observation "
+            f"2 x {window} x {window}, {window ** 2 / PAPER_WINDOW ** 2:.1f}x the cells of the paper's "
+            f"{PAPER_WINDOW} x {PAPER_WINDOW}, and the ResNet's cost with it; task.obs_radius="
+            f"{(config['size'] - 1) // 2} is the widest window within the map.",
+            flush=True,
+        )
+
+
 def lifelong_neighbours(config: Dict[str, Any], shape) -> torch.Tensor:
     """N_i: channel 1, the agents (with the agent itself at the centre)."""
     mask = torch.zeros(shape, dtype=torch.bool)
@@ -142,6 +166,9 @@ LIFELONG_PROFILE = TaskProfile(
     headline="throughput",
     team_key="num_agents",
     eval_team_sizes=(16, 32, 64, 128, 192),
+    fields=LIFELONG_FIELDS,
+    optional_fields=("map_name",),
+    check_config=check_lifelong,
     neighbours=lifelong_neighbours,
     inspection=FeatureView(lifelong_groups, lifelong_distance),
 )
