@@ -11,6 +11,7 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 from torchrl.data import Categorical, Composite, Unbounded
 
+from benchmarl.algorithms import algorithm_config_registry
 from benchmarl.hydra_config import load_model_config_from_hydra
 from benchmarl.models import model_config_registry
 from benchmarl.models.common import SequenceModelConfig
@@ -102,8 +103,9 @@ def user_conf(tmp_path):
     return tmp_path
 
 
-def test_a_users_model_composes_as_without_the_package(user_conf, tmp_path):
-    overrides = ["algorithm=mappo", "task=vmas/balance", "model=layers/custommodel", f"hydra.searchpath=[file://{user_conf}]"]
+@pytest.mark.parametrize("algorithm", list(algorithm_config_registry))
+def test_a_users_model_composes_as_without_the_package(user_conf, tmp_path, algorithm):
+    overrides = [f"algorithm={algorithm}", "task=vmas/balance", "model=layers/custommodel", f"hydra.searchpath=[file://{user_conf}]"]
     ours = compose_config(overrides)
     plain = tmp_path / "benchmarl_conf_copy"  # BenchMARL's conf, which the plugin leaves alone
     shutil.copytree(Path(benchmarl.__file__).parent / "conf", plain)
