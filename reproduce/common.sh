@@ -47,12 +47,13 @@ positive() {  # name value: a whole number >= 1, or stop naming the option
 }
 [[ "$SEEDS" =~ ^[0-9]+(,[0-9]+)*$ ]] || { echo "--seeds must be comma-separated whole numbers (e.g. 0,1,2), got '$SEEDS'" >&2; exit 2; }
 positive --team "$TEAM"
-# --out: a folder that exists or can be made, and can be written to
+# --out: a folder, or one that can be made where its nearest existing parent is a writable folder
 if [[ -e "$OUT" && ! -d "$OUT" ]]; then echo "--out $OUT is a file: give a folder for the runs and figures" >&2; exit 2; fi
-if ! mkdir -p "$OUT" 2>/dev/null || ! touch "$OUT/.write_probe" 2>/dev/null; then
+PARENT=$OUT
+while [[ ! -e "$PARENT" ]]; do PARENT=$(dirname "$PARENT"); done
+if [[ ! -d "$PARENT" || ! -w "$PARENT" ]]; then
   echo "--out $OUT cannot be written (a file on its path, or no permission): give a writable folder" >&2; exit 2
 fi
-rm -f "$OUT/.write_probe"
 [[ -z "$JOBS" ]] || positive --jobs "$JOBS"
 # the cores this process may use (nproc would honour OMP_NUM_THREADS instead)
 CORES=$(python -c 'import os; print(len(os.sched_getaffinity(0)))')

@@ -66,7 +66,7 @@ def test_benchmarl_run_mates_ci(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "task,count", [("vmas/navigation", "8,189"), ("vmas/discovery_lidar", "13,220")]
+    "task,count", [("vmas/navigation", "8,189"), pytest.param("vmas/discovery_lidar", "13,220", marks=pytest.mark.slow)]
 )
 def test_benchmarl_run_mates_isac_ci(tmp_path, task, count):
     run_dir = tmp_path / "run"
@@ -79,6 +79,7 @@ def test_benchmarl_run_mates_isac_ci(tmp_path, task, count):
     assert list(run_dir.glob("*/checkpoints/checkpoint_1200.pt"))
 
 
+@pytest.mark.slow  # the POGEMA cell trains in-process in the default suite (test_methods.py)
 def test_benchmarl_run_mates_pogema_ci(tmp_path):
     run_dir = tmp_path / "run"
     result = _benchmarl(

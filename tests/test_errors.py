@@ -29,7 +29,7 @@ def test_an_isac_run_refuses_solo_q_networks_of_another_count(tmp_path):
     shutil.copy(isac, bare)
     overrides = ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.checkpoint={bare}", "algorithm.num_qvalue_nets=3")
     overrides[0] = "algorithm=isac"
-    with pytest.raises(CheckpointError, match=r"solo critic in .* is not SAC's 3 stacked Q-networks .* algorithm=isac"):
+    with pytest.raises(CheckpointError, match=r"solo critic in .* is not SAC's 3 stacked Q-networks .* another algorithm than ISAC"):
         experiment_from_overrides(overrides)
 
 
@@ -82,11 +82,13 @@ def _checkpoints_under(folder):
 
 
 @pytest.fixture
-def untouched(tmp_path, solo_cache):
-    """Asserts after the test that no checkpoint appeared in the run folder or the cache."""
-    before = _checkpoints_under(solo_cache), _checkpoints_under(tmp_path)
+def untouched(tmp_path, monkeypatch):
+    """The test runs on a cache of its own (the session's is shared by the xdist workers),
+    and asserts after it that no checkpoint appeared there or in the run folder."""
+    cache = tmp_path / "own_cache"
+    monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(cache))
     yield
-    assert (_checkpoints_under(solo_cache), _checkpoints_under(tmp_path)) == before, "something trained"
+    assert _checkpoints_under(cache) == [] and _checkpoints_under(tmp_path) == [], "something trained"
 
 
 BAD_OVERRIDES = {
@@ -318,12 +320,13 @@ def test_a_silent_scratch_folder_of_another_host_is_removed(tmp_path):
     assert not remote.exists()
 
 
-def test_a_solo_checkpoint_is_not_an_r2bc_expert(tmp_path, untouched):
-    solo = solo_run(tmp_path).checkpoint()
+def test_a_solo_checkpoint_is_not_an_r2bc_expert(tmp_path):
+    solo = solo_run(tmp_path, cache=tmp_path / "cache").checkpoint()
     before = _checkpoints_under(tmp_path)
     with pytest.raises(CheckpointError, match=r"expert checkpoint .* comes from a prerequisite run of kind 'solo' \(a policy trained alone"):
-        experiment_from_overrides(ci_overrides(tmp_path, "r2bc", "vmas/navigation", f"expert.checkpoint={solo}"))
-    assert _checkpoints_under(tmp_path) == before
+        experiment_from_overrides(ci_overrides(tmp_path, "r2bc", "vmas/navigation", f"expert.checkpoint={solo}",
+                                               f"expert.cache_dir={tmp_path / 'cache'}"))
+    assert _checkpoints_under(tmp_path) == before  # the expert did not train
 
 
 def test_a_cache_without_room_stops_before_the_solo_phase_trains(tmp_path, monkeypatch):

@@ -22,7 +22,11 @@ def _logged(folder, name):
         return [float(row[1]) for row in csv.reader(f)]
 
 
-@pytest.mark.parametrize("algorithm,task", list(CELLS))
+#: the default suite trains each baseline on Navigation; ``-m slow`` in every cell
+NAVIGATION_FIRST = [pytest.param(*c, marks=() if c[1] == "vmas/navigation" else pytest.mark.slow) for c in CELLS]
+
+
+@pytest.mark.parametrize("algorithm,task", NAVIGATION_FIRST)
 def test_pegmarl_cell(tmp_path, algorithm, task, capsys):
     experiment = _build(tmp_path, "pegmarl", algorithm, task)
     printed = capsys.readouterr().out
@@ -59,7 +63,7 @@ def test_pegmarl_shapes_the_native_per_agent_reward(tmp_path):
     assert shaped.shape == native.shape and not torch.equal(shaped, native)  # per agent
 
 
-@pytest.mark.parametrize("algorithm,task", list(CELLS))
+@pytest.mark.parametrize("algorithm,task", NAVIGATION_FIRST)
 def test_r2bc_cell(tmp_path, algorithm, task, capsys):
     experiment = _build(tmp_path, "r2bc", algorithm, task)
     printed = capsys.readouterr().out

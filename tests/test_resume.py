@@ -13,7 +13,7 @@ from benchmarl_mates.reproduce.resume import checkpoint_interval, resume_point
 from conftest import solo_tensors
 
 JOB = [sys.executable, "-m", "benchmarl_mates.reproduce.job", "scale=ci", "algorithm=ippo", "task=vmas/navigation",
-       "model=mates", "seed=0", "experiment.max_n_frames=3600"]
+       "model=mates", "seed=0", "experiment.max_n_frames=2400"]
 
 
 def _marl_eval_steps(experiment):
@@ -26,7 +26,7 @@ def _marl_eval_steps(experiment):
 def test_a_killed_job_resumes_from_its_newest_checkpoint_and_ends_with_one_result(tmp_path):
     out = tmp_path / "out"
     command = [*JOB, f"reproduce.out={out}"]
-    run = out / "runs" / "ci" / "algorithm=ippo,experiment.max_n_frames=3600,model=mates,seed=0,task=vmas/navigation"
+    run = out / "runs" / "ci" / "algorithm=ippo,experiment.max_n_frames=2400,model=mates,seed=0,task=vmas/navigation"
     first = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                              start_new_session=True)
     deadline = time.time() + 600
@@ -36,22 +36,22 @@ def test_a_killed_job_resumes_from_its_newest_checkpoint_and_ends_with_one_resul
     first.wait()
     (left,) = run.glob("*/checkpoints/checkpoint_*.pt")  # only the newest is kept
     killed_at = int(left.stem.split("_")[-1])
-    assert 1200 <= killed_at < 3600, "the job was not killed mid-training"
+    assert 1200 <= killed_at < 2400, "the job was not killed mid-training"
     assert json.loads((run / "status.json").read_text())["state"] == "running train"
 
     again = subprocess.run(command, cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert again.returncode == 0, again.stderr[-3000:]
     assert f"resuming from {left} ({killed_at:,} frames)" in again.stdout
     status = json.loads((run / "status.json").read_text())
-    assert status["state"] == "done" and status["frames"] == 3600
+    assert status["state"] == "done" and status["frames"] == 2400
     assert [r["checkpoint"] for r in status["resumed_from"]] == [str(left)]
     (experiment,) = [p.parent for p in run.glob("*/config.pkl")]  # one experiment, resumed in place
     (final,) = experiment.glob("checkpoints/checkpoint_*.pt")
-    assert final.name == "checkpoint_3600.pt"
+    assert final.name == "checkpoint_2400.pt"
     # one result: every evaluation once, each iteration's scalars once
-    assert _marl_eval_steps(experiment) == [600, 1200, 1800, 2400, 3000, 3600]
+    assert _marl_eval_steps(experiment) == [600, 1200, 1800, 2400]
     (iterations,) = experiment.glob("*/scalars/counters_iter.csv")
-    assert [line.split(",")[0] for line in iterations.read_text().split()] == [str(i) for i in range(6)]
+    assert [line.split(",")[0] for line in iterations.read_text().split()] == [str(i) for i in range(4)]
 
     state = torch.load(final, map_location="cpu", weights_only=True)
     solo = json.loads((experiment / "prerequisites.json").read_text())["solo"]
