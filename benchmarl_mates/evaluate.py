@@ -120,9 +120,9 @@ def latest_checkpoint(source: Path) -> Path:
         )
     runs = sorted({str(p.parent.parent) for p in found})
     if len(runs) > 1:
+        shown = ", ".join(runs[:3]) + (f" and {len(runs) - 3} more" if len(runs) > 3 else "")
         raise ValueError(
-            f"{source} holds the checkpoints of {len(runs)} runs ({', '.join(runs)}): give one run's "
-            "folder or checkpoint."
+            f"{source} holds the checkpoints of {len(runs)} runs ({shown}): give one run's folder or checkpoint."
         )
     return found[-1]
 

@@ -89,12 +89,14 @@ def main():
         lines.append(f"| {method} | " + " | ".join(cells) + " |")
     lines += ["", "Trainable of total, every model-level method:", "", *header(TASKS), *trainable_of_total(built, TASKS)]
     lines += ["", "Beyond the paper: every other BenchMARL algorithm with a decentralised actor (trainable, % of "
-              "Classic MARL's; — where the method has no meaning under the algorithm):", "", *header(REACH)]
+              "Classic MARL's where BenchMARL has a Classic network for the cell; — where the method has no "
+              "meaning under the algorithm):", "", *header(REACH)]
     for method in PAPER:
         cells = []
         for column in REACH:
-            ours, classic = built[method, column], built["Classic MARL", column].trainable
-            cells.append(f"{ours.trainable:,} ({100 * ours.trainable / classic:.1f}%)" if ours else "—")
+            ours, classic = built[method, column], built["Classic MARL", column]
+            share = f" ({100 * ours.trainable / classic.trainable:.1f}%)" if ours and classic else ""
+            cells.append(f"{ours.trainable:,}{share}" if ours else "—")
         lines.append(f"| {method} | " + " | ".join(cells) + " |")
     lines += ["", "Trainable of total, every model-level method:", "", *header(REACH), *trainable_of_total(built, REACH)]
     table = "\n".join(lines)

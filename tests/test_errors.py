@@ -525,6 +525,14 @@ def test_the_evaluator_refuses_a_folder_of_several_runs_naming_them(tmp_path, ca
         main([str(tmp_path)])
     err = capsys.readouterr().err
     assert f"holds the checkpoints of 2 runs ({tmp_path / 'first'}, {tmp_path / 'second'}): give one run's folder or checkpoint" in err
+    # a folder of many runs (a sweep's) names the first three and counts the rest
+    for run in ("third", "fourth", "fifth"):
+        (tmp_path / run / "checkpoints").mkdir(parents=True)
+        (tmp_path / run / "checkpoints" / "checkpoint_600.pt").write_bytes(b"")
+    with pytest.raises(SystemExit):
+        main([str(tmp_path)])
+    first_three = ", ".join(str(tmp_path / run) for run in ("fifth", "first", "fourth"))
+    assert f"holds the checkpoints of 5 runs ({first_three} and 2 more): give one" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("out,message", [

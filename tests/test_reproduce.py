@@ -22,6 +22,9 @@ def test_table1_script_reproduces_the_paper_counts(tmp_path):
         "| Classic MARL | 121,542 (100.0%), paper 121,542 | 142,597 (100.0%), paper 142,602",
         "| MATES | 8,931 (7.3%), paper 8,931 | 5,029 (3.5%), paper 5,029 | 8,383 (5.6%), paper 8,383 | 8,189 (3.8%), paper 8,189 | 13,220 (5.9%), paper 13,220 |",
         "| MATES-NH | 1,186 (1.0%), paper 1,186 | 4,772 (3.3%), paper 4,772 | 8,126 (5.4%), paper 8,126 | 7,675 (3.6%), paper 7,675 | 12,706 (5.7%), paper 12,706 |",
+        # the second table, every other algorithm at the team of 8 (README's counts)
+        "| MATES | 105,555 (60.4%) | 216,917 (75.8%) | 109,651 (61.5%) | 5,287 (3.7%) | 4,699 (6.4%) | 4,699 (6.4%) | 55,772 (45.0%) | 39,911 |",
+        "| MATES-NH | — | — | — | 5,030 (3.5%) | 2,386 (3.3%) | 2,386 (3.3%) | 53,459 (43.1%) | 1,186 |",
     ):
         assert row in result.stdout, result.stdout
 
