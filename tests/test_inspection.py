@@ -67,3 +67,17 @@ def test_the_bypassed_adapter_is_the_solo_policy(tmp_path):
         plain = solo.policy(batch.clone())["agents", "action"]
     assert torch.equal(bypassed, plain) and not torch.allclose(adapted, plain)
     assert isinstance(model.adapter, torch.nn.Module) and sum(p.numel() for p in model.adapter.parameters()) == 2_386
+
+
+def test_navigation_goal_direction_points_from_the_agent_to_its_goal():
+    """VMAS' observation holds position minus goal: the inspection's "towards the goal" must
+    be the other way, checked on a real environment's agents and goals."""
+    from vmas import make_env
+
+    from benchmarl_mates.tasks.registry import profile_of
+
+    env = make_env("navigation", num_envs=4, n_agents=3, seed=0)
+    observations = torch.stack(env.reset(), dim=1)  # (envs, agents, 18)
+    towards = profile_of("vmas/navigation").inspection.goal(observations)
+    for i, agent in enumerate(env.agents):
+        assert torch.allclose(towards[:, i], agent.goal.state.pos - agent.state.pos, atol=1e-5)

@@ -27,7 +27,7 @@ class FeatureView:
         neighbour_distance: (task config, observations ``(..., *shape)``) -> ``(...)``: the
             nearest other agent's distance as the agent's N_i shows it (``inf``: none in view).
         goal: observations ``(..., *shape)`` -> ``(..., action_dim)``, the direction the solo
-            task pulls the agent (Navigation: its relative goal); ``None`` where there is none.
+            task pulls the agent (Navigation: towards its goal); ``None`` where there is none.
     """
 
     groups: Callable[[Dict[str, Any], Tuple[int, ...]], Dict[str, torch.Tensor]]

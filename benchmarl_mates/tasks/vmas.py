@@ -197,7 +197,8 @@ NAVIGATION_PROFILE = TaskProfile(
     fields=NAVIGATION_FIELDS,
     check_config=check_navigation,
     neighbours=navigation_neighbours,
-    inspection=FeatureView(navigation_groups, navigation_distance, goal=lambda observation: observation[..., 4:6]),
+    # the observation holds position minus goal (VMAS' navigation.py), so the goal lies along its negative
+    inspection=FeatureView(navigation_groups, navigation_distance, goal=lambda observation: -observation[..., 4:6]),
 )
 DISCOVERY_LIDAR_PROFILE = TaskProfile(
     counterpart=discovery_counterpart,
