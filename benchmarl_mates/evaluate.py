@@ -127,26 +127,35 @@ def latest_checkpoint(source: Path) -> Path:
     return found[-1]
 
 
+def _hydra_record(folder: Path) -> Path:
+    """The ``.hydra`` folder of experiment folder ``folder``'s run (up to 3 levels above it)."""
+    for parent in [folder, *folder.parents][:4]:
+        if (parent / ".hydra" / "overrides.yaml").is_file():
+            return parent / ".hydra"
+    raise FileNotFoundError(
+        f"No .hydra/overrides.yaml up to 3 levels above {folder}: the run was not started "
+        "through Hydra (python -m benchmarl.run or reproduce/); pass its overrides with "
+        "--overrides ... instead."
+    )
+
+
+def training_team_size(folder: Path, team_key: str) -> int:
+    """The team size experiment folder ``folder``'s run trained with (``task.<team_key>`` of
+    its composed ``.hydra/config.yaml``, the task's default included)."""
+    return int(OmegaConf.load(_hydra_record(folder) / "config.yaml").task[team_key])
+
+
 def run_overrides(folder: Path) -> Tuple[List[str], str]:
     """The Hydra overrides and primary config name of the run of experiment folder
     ``folder`` (``.hydra`` up to 3 levels above it), with the prerequisite checkpoints it
     used (its ``prerequisites.json``); the algorithm and task as the run composed them."""
-    for parent in [folder, *folder.parents][:4]:
-        recorded = parent / ".hydra" / "overrides.yaml"
-        if recorded.is_file():
-            overrides = [o for o in OmegaConf.load(recorded) if not _REPLACED.match(o)]
-            hydra = OmegaConf.load(parent / ".hydra" / "hydra.yaml").hydra
-            config_name = hydra.job.config_name
-            # a run launched on its config's default algorithm or task: named as it composed them
-            overrides += [f"{group}={hydra.runtime.choices[group]}" for group in ("algorithm", "task")
-                          if not any(o.startswith(f"{group}=") for o in overrides)]
-            break
-    else:
-        raise FileNotFoundError(
-            f"No .hydra/overrides.yaml up to 3 levels above {folder}: the run was not started "
-            "through Hydra (python -m benchmarl.run or reproduce/); pass its overrides with "
-            "--overrides ... instead."
-        )
+    recorded = _hydra_record(folder)
+    overrides = [o for o in OmegaConf.load(recorded / "overrides.yaml") if not _REPLACED.match(o)]
+    hydra = OmegaConf.load(recorded / "hydra.yaml").hydra
+    config_name = hydra.job.config_name
+    # a run launched on its config's default algorithm or task: named as it composed them
+    overrides += [f"{group}={hydra.runtime.choices[group]}" for group in ("algorithm", "task")
+                  if not any(o.startswith(f"{group}=") for o in overrides)]
     prerequisites = folder / PREREQUISITES_FILE
     if prerequisites.is_file():
         for kind, path in json.loads(prerequisites.read_text()).items():

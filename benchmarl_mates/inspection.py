@@ -36,7 +36,7 @@ from benchmarl.experiment import Experiment
 
 from benchmarl_mates.compose import experiment_from_overrides
 from benchmarl_mates import arguments
-from benchmarl_mates.evaluate import latest_checkpoint, load_policy, run_overrides
+from benchmarl_mates.evaluate import latest_checkpoint, load_policy, run_overrides, training_team_size
 from benchmarl_mates.intervals import mean_ci95
 from benchmarl_mates.models.mates import Mates
 from benchmarl_mates.models.roles import role_models
@@ -53,7 +53,9 @@ def rebuild(checkpoint: Path, n_agents: Optional[int] = None) -> Experiment:
     """The experiment of ``checkpoint``'s run with that policy loaded (nothing trains)."""
     overrides, config_name = run_overrides(checkpoint.parent.parent)
     task = next(o.split("=", 1)[1] for o in overrides if o.startswith("task="))
-    team = [f"task.{profile_of(task).team_key}={n_agents}"] if n_agents else []
+    team_key = profile_of(task).team_key
+    # the evaluator's overrides leave the team size out (it sets its own): the training one here
+    team = [f"task.{team_key}={n_agents or training_team_size(checkpoint.parent.parent, team_key)}"]
     experiment = experiment_from_overrides(
         [*overrides, *team, f"experiment.save_folder={tempfile.mkdtemp(prefix='mates_inspection_')}",
          "experiment.loggers=[]", "experiment.create_json=false"],

@@ -14,10 +14,11 @@ from conftest import ci_overrides
 
 @pytest.fixture(scope="module")
 def trained_run(tmp_path_factory):
-    """A MATES run of ``benchmarl.run`` at CI size (its Hydra record is what the inspection reads)."""
+    """A MATES run of ``benchmarl.run`` at CI size with a team of 4, not the task's default 3
+    (its Hydra record is what the inspection reads)."""
     folder = tmp_path_factory.mktemp("run")
     done = subprocess.run([sys.executable, "-m", "benchmarl.run", "algorithm=ippo", "model=mates", "task=vmas/navigation",
-                           "experiment=ci"], cwd=folder, capture_output=True, text=True)
+                           "experiment=ci", "task.n_agents=4"], cwd=folder, capture_output=True, text=True)
     assert done.returncode == 0, done.stderr[-3000:]
     (experiment,) = [p.parent for p in folder.rglob("config.pkl")]  # in Hydra's output folder
     return experiment
@@ -37,6 +38,15 @@ def test_the_inspection_writes_what_the_adapter_does_by_neighbour_distance(train
     assert any(float(r["mean"]) > 0 for r in rows if r["quantity"].startswith("|C(o) - o|"))
     assert (tmp_path / "inspection.png").stat().st_size > 10_000
     assert "written to" in capsys.readouterr().out
+
+
+def test_the_run_is_rebuilt_at_its_training_team_size_unless_told(trained_run):
+    from benchmarl_mates.evaluate import latest_checkpoint
+    from benchmarl_mates.inspection import rebuild
+
+    checkpoint = latest_checkpoint(trained_run)
+    assert rebuild(checkpoint).task.config["n_agents"] == 4
+    assert rebuild(checkpoint, n_agents=2).task.config["n_agents"] == 2
 
 
 def test_a_run_without_an_adapter_is_refused(tmp_path):
