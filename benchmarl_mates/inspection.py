@@ -243,7 +243,8 @@ def main(argv: Optional[Sequence[str]] = None) -> None:
     out = args.out or checkpoint.parent.parent / "inspection"
     out.mkdir(parents=True, exist_ok=True)
     write(rows, out)
-    plot(rows, out, f"{checkpoint} ({observations.shape[0]} agent-steps x {observations.shape[1]} agents)")
+    plot(rows, out, f"{checkpoint.parent.parent.name}, {checkpoint.stem}: {observations.shape[0]} states x "
+                    f"{observations.shape[1]} agents of {args.episodes} held-out episodes")
     if observations.dim() == 5:
         plot_channels(experiment, observations, compared["distance"], out)
     for row in rows:
