@@ -75,16 +75,21 @@ def test_a_plain_benchmarl_solo_checkpoint_serves_mates(tmp_path, made_with, alg
     assert experiment.model_config.checkpoint == str(checkpoint)
     experiment.run()
     state = torch.load(checkpoint, map_location="cpu", weights_only=True)["loss_agents"]
-    policy = {k.split("_network_params.", 1)[1]: v for k, v in state.items()
-              if k.startswith(("actor_network_params.", "value_network_params.", "local_value_network_params."))
-              and "mlp.params" in k}
+    networks = ("actor_network_params.", "value_network_params.", "local_value_network_params.")
+
+    def network_and_tensor(name):  # e.g. ("value", "mlp.params.0.weight")
+        network = next(n for n in networks if name.startswith(n))
+        # IQL's Q-network is VDN's and QMIX's local one
+        return ("actor" if network.startswith("actor") else "value"), name[name.index("mlp."):]
+
+    # keyed by network too: DDPG's actor and Q-network have tensors of the same name
+    policy = {network_and_tensor(k): v for k, v in state.items() if k.startswith(networks) and "mlp.params" in k}
     loss = experiment.losses["agents"]
     frozen = {n: p for n, p in loss.named_parameters() if "backbone.model." in n and not p.requires_grad
-              and n.startswith(("actor_network_params.", "value_network_params.", "local_value_network_params."))}
+              and n.startswith(networks)}
     assert frozen
     for name, param in frozen.items():  # the user's policy, bit for bit, after training
-        (value,) = [v for k, v in policy.items() if k.endswith(name[name.index("mlp."):])]
-        assert torch.equal(param, value), name
+        assert torch.equal(param, policy[network_and_tensor(name)]), name
 
 
 @pytest.mark.parametrize("algorithm", ["mappo", pytest.param("iddpg", marks=pytest.mark.slow)])
