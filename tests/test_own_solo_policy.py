@@ -77,10 +77,8 @@ def test_a_plain_benchmarl_solo_checkpoint_serves_mates(tmp_path, made_with, alg
     state = torch.load(checkpoint, map_location="cpu", weights_only=True)["loss_agents"]
     networks = ("actor_network_params.", "value_network_params.", "local_value_network_params.")
 
-    def network_and_tensor(name):  # e.g. ("value", "mlp.params.0.weight")
-        network = next(n for n in networks if name.startswith(n))
-        # IQL's Q-network is VDN's and QMIX's local one
-        return ("actor" if network.startswith("actor") else "value"), name[name.index("mlp."):]
+    def network_and_tensor(name):  # e.g. ("value", "mlp.params.0.weight"); IQL's Q-network is VDN's and QMIX's local one
+        return ("actor" if name.startswith("actor_") else "value"), name[name.index("mlp."):]
 
     # keyed by network too: DDPG's actor and Q-network have tensors of the same name
     policy = {network_and_tensor(k): v for k, v in state.items() if k.startswith(networks) and "mlp.params" in k}

@@ -55,25 +55,23 @@ class Comparison:
     references: Optional[Tuple[Side, Side]] = None
 
 
-def episodes(side: Side, metric: str) -> Dict[int, List[float]]:
-    """Team size -> the held-out episodes' values of ``metric`` (every seed pooled)."""
+def episodes(side: Side, metric: str) -> Tuple[Dict[int, List[float]], int]:
+    """Team size -> the held-out episodes' values of ``metric`` (every seed pooled), and
+    how many seeds they come from."""
     path = side.folder / "raw.csv"
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no raw.csv there; aggregate the figure first "
                                 "(python -m benchmarl_mates.reproduce.aggregate)")
     by_size: Dict[int, List[float]] = defaultdict(list)
+    seeds = set()
     with open(path, newline="") as f:
         for row in csv.DictReader(f):
             if (row["cell"], row["method"], row["metric"]) == (side.cell, side.method, metric):
                 by_size[int(row["n_agents"])].append(float(row["value"]))
+                seeds.add(row["seed"])
     if not by_size:
         raise ValueError(f"{path} has no {metric!r} episodes of method {side.method!r} in cell {side.cell!r}")
-    return dict(by_size)
-
-
-def seeds(side: Side) -> int:
-    with open(side.folder / "raw.csv", newline="") as f:
-        return len({row["seed"] for row in csv.DictReader(f) if (row["cell"], row["method"]) == (side.cell, side.method)})
+    return dict(by_size), len(seeds)
 
 
 def differences(comparison: Comparison) -> List[dict]:
@@ -82,8 +80,9 @@ def differences(comparison: Comparison) -> List[dict]:
     sides = [(comparison.mates, 1.0), (comparison.other, -1.0)]
     if comparison.references:
         sides += [(comparison.references[0], -1.0), (comparison.references[1], 1.0)]
-    data = [(episodes(side, comparison.metric), weight) for side, weight in sides]
-    solo = episodes(comparison.solo, comparison.metric)
+    read = [episodes(side, comparison.metric) for side, _ in sides]
+    data = [(values, weight) for (values, _), (_, weight) in zip(read, sides)]
+    solo, _ = episodes(comparison.solo, comparison.metric)
     rows = []
     for size in sorted(set(solo).intersection(*(set(values) for values, _ in data))):
         summaries = [mean_ci95(values[size]) for values, _ in data]
@@ -96,7 +95,7 @@ def differences(comparison: Comparison) -> List[dict]:
             "advantage": difference, "ci95": half_width,
             "advantage_pct": 100 * difference / solo_mean if solo_mean else math.nan,
             "ci95_pct": 100 * half_width / solo_mean if solo_mean else math.nan,
-            "seeds": min(seeds(comparison.mates), seeds(comparison.other)),
+            "seeds": min(read[0][1], read[1][1]),
         })
     return rows
 
