@@ -65,6 +65,35 @@ def test_aggregate_pools_seeds_into_the_table_and_figure(tmp_path):
     assert (tmp_path / "fig2" / "fig2a.png").stat().st_size > 0
     assert (tmp_path / "fig2" / "fig2b.png").exists() is False  # none of its methods ran
     assert not (tmp_path / "fig2" / "fig2_variants.png").exists()
+    # what the algorithm optimised beside the task's metric, at each run's last evaluation
+    returns = (tmp_path / "fig2" / "returns.csv").read_text().splitlines()
+    assert [tuple(line.split(",")[1:3]) for line in returns[1:]] == [
+        ("Classic MARL", "return"), ("Classic MARL", "steps_to_complete")]
+    assert re.search(r"\| IPPO vmas/navigation \| Classic MARL \| return \| -?[\d.]+ \| [\d.]+ \| 2 \| 4 \|", curves), curves
+    # a method that trains nothing has its one evaluation
+    assert re.search(r"\| IPPO vmas/navigation \| Random policy \| return \| -?[\d.]+ \| [\d.]+ \| 2 \| 4 \|", table), table
+
+    # the lane's copies of the runs (kilobytes, no checkpoints) aggregate to the same tables
+    # once the run folders, their experiments and checkpoints are gone
+    from benchmarl_mates.reproduce.lane import copy_run, find_run
+
+    committed = tmp_path / "measured" / "runs"
+    for seed in (0, 1):
+        for model in ("layers/mlp", "random"):
+            folder = find_run(runs, ["algorithm=ippo", "task=vmas/navigation", f"model={model}", f"seed={seed}",
+                                     "scale=ci", "reproduce.figure=fig4"])
+            assert folder is not None
+            copy_run(folder, committed / folder.relative_to(runs), "abc123")
+    assert find_run(runs, ["algorithm=ippo", "model=mates", "seed=0"]) is None
+    record = json.loads(next(committed.rglob("committed.json")).read_text())
+    assert record["package_commit"] == "abc123"
+    assert not list(committed.rglob("*.pt"))
+    (tmp_path / "out").rename(tmp_path / "gone")
+    for figure in ("fig2", "fig4"):
+        again = aggregate(figure, committed, tmp_path / f"{figure}_committed").read_text()
+        original = (tmp_path / figure / "table.md").read_text()
+        # the same rows; only the folder named in the first line and the costs' paths differ
+        assert again.splitlines()[1:] == original.splitlines()[1:], figure
 
 
 def test_a_run_with_overrides_beyond_its_place_is_labelled_as_a_variant(tmp_path):

@@ -32,6 +32,7 @@ from omegaconf import OmegaConf
 from benchmarl_mates.intervals import iqm_ci95, mean_ci95
 from benchmarl_mates.methods import CLASSIC_VMAS, METHODS
 from benchmarl_mates.reproduce.job import read_status
+from benchmarl_mates.reproduce.lane import COMMITTED_FILE
 from benchmarl_mates.tasks.registry import profile_of
 
 #: model choice -> the paper's method name
@@ -87,7 +88,10 @@ class Run:
         self.budget = f", {int(frames):,} frames" if frames else ""
         if str(overrides.get(ACTIONS, "true")).lower() == "false":
             self.budget += ", discrete actions"
-        self.experiment = Path(self.status["experiment"])
+        # a run committed by reproduce/lane.sh carries its experiment's json files and the
+        # record of its solo phase (committed.json); a run folder on disk points at them
+        self.committed = _read_json(folder / COMMITTED_FILE)
+        self.experiment = folder / "experiment" if self.committed else Path(self.status["experiment"])
 
     @property
     def cell(self) -> str:
@@ -95,6 +99,8 @@ class Run:
 
     def solo_frames(self) -> int:
         """Frames of the solo phase this run transferred (0 if none)."""
+        if self.committed:
+            return int((self.committed.get("solo_run") or {}).get("frames", 0))
         record = self.experiment / "prerequisites.json"
         prerequisites = json.loads(record.read_text()) if record.is_file() else {}
         if "solo" not in prerequisites:
@@ -105,6 +111,10 @@ class Run:
     def evaluations(self, metric: str) -> List[Tuple[int, List[float]]]:
         """``[(frames of the multi-agent phase, per-episode values)]`` from the marl-eval json."""
         return [(step["step_count"], step[metric]) for step in evaluation_steps(self.experiment) if metric in step]
+
+
+def _read_json(path: Path) -> Dict[str, Any]:
+    return json.loads(path.read_text()) if path.is_file() else {}
 
 
 def evaluation_steps(experiment: Path) -> List[Dict[str, Any]]:
@@ -307,6 +317,30 @@ def run_costs(runs: List[Run], out: Path) -> List[str]:
     return lines
 
 
+def objective_beside_metric(runs: List[Run], out: Path) -> List[str]:
+    """``returns.csv`` and the table.md lines: what the algorithm optimised (BenchMARL's
+    episode return, summed over the episode, mean over agents) beside the task's headline
+    metric, both from each run's last evaluation during training (the training team size),
+    pooled over seeds x episodes as the figures are."""
+    pooled: Dict[Tuple[str, str], Dict[str, Dict[int, List[float]]]] = defaultdict(lambda: defaultdict(dict))
+    for run in runs:
+        steps = evaluation_steps(run.experiment)
+        if not steps:
+            continue
+        headline = profile_of(run.task).headline
+        for metric in ("return", headline):
+            if metric in steps[-1]:
+                pooled[(run.cell, run.method)][metric][run.seed] = list(steps[-1][metric])
+    rows = [[cell, method, metric, *_summary(by_seed)]
+            for (cell, method), metrics in sorted(pooled.items()) for metric, by_seed in metrics.items()]
+    _write_csv(out / "returns.csv", ["cell", "method", "metric", *SUMMARY], rows)
+    lines = ["", "What the algorithm optimised beside the task's metric: the episode return (per agent, summed over "
+             "the episode) and the headline metric at each run's last evaluation during training (training team size):",
+             "", "| cell | method | metric | mean | 95% CI | seeds | n |", "|---" * 7 + "|"]
+    lines += [f"| {c} | {m} | {k} | {mean:.3f} | {ci:.3f} | {s} | {n} |" for c, m, k, mean, ci, *_, s, n in rows]
+    return lines
+
+
 def aggregate(figure: str, runs_folder: Path, out: Path) -> Path:
     """Writes the figure folder; returns its ``table.md``."""
     runs = finished_runs(runs_folder, figure)
@@ -323,6 +357,7 @@ def aggregate(figure: str, runs_folder: Path, out: Path) -> Path:
              f"| cell | method | metric | {x} | mean | 95% CI | IQM [95% CI] | seeds | n |", "|---" * 9 + "|"]
     lines += [f"| {c} | {m} | {k} | {x:,} | {mean:.3f} | {ci:.3f} | {iqm:.3f} [{low:.3f}, {high:.3f}] | {s} | {n} |"
               for c, m, k, x, mean, ci, iqm, low, high, s, n in rows]
+    lines += objective_beside_metric(runs, out)
     lines += run_costs(runs, out)
     table = out / "table.md"
     table.write_text("\n".join(lines) + "\n")

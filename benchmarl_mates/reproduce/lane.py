@@ -1,0 +1,99 @@
+"""A finished run's own result files, copied into the repository (``reproduce/lane.sh``).
+
+    python -m benchmarl_mates.reproduce.lane find <runs folder> <overrides...>
+    python -m benchmarl_mates.reproduce.lane copy <run folder> <target folder> --commit <package commit>
+
+``find`` prints the run folder whose Hydra overrides are these (the keys that name no run
+folder, ``reproduce.*`` and ``scale``, left out on both sides). ``copy`` writes the run's
+kilobytes into ``target``: its Hydra record (``.hydra/{config,overrides,hydra}.yaml``),
+``team_sizes.json`` and ``.csv`` (fig3, fig4), the experiment's json files (the marl-eval
+evaluations: returns and task metrics; ``prerequisites.json``) under ``experiment/``,
+``committed.json`` (the package commit the run ran from and its solo run's record) and,
+last, ``status.json`` (state and costs), whose presence marks the copy complete. Never
+checkpoints. ``benchmarl_mates.reproduce.aggregate`` reads such a folder as it reads the
+run itself.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+from pathlib import Path
+from typing import Dict, Iterable, List, Optional
+
+import yaml
+
+from benchmarl_mates.atomic_write import write_text_atomically
+from benchmarl_mates.reproduce.job import read_status
+
+#: in a copied run folder: the package commit and the solo run's record
+COMMITTED_FILE = "committed.json"
+HYDRA_FILES = ("config.yaml", "overrides.yaml", "hydra.yaml")
+TEAM_SIZE_FILES = ("team_sizes.json", "team_sizes.csv")
+
+
+def _placing(overrides: Iterable[str]) -> List[str]:
+    return sorted(o for o in overrides if not o.lstrip("+").startswith(("reproduce.", "scale=")))
+
+
+def find_run(runs: Path, overrides: Iterable[str]) -> Optional[Path]:
+    """The run folder under ``runs`` launched with ``overrides`` (``None`` if none)."""
+    wanted = _placing(overrides)
+    for record in sorted(runs.rglob(".hydra/overrides.yaml")):
+        if _placing(yaml.safe_load(record.read_text()) or []) == wanted:
+            return record.parent.parent
+    return None
+
+
+def solo_run_record(experiment: Path) -> Optional[Dict]:
+    """The ``run.json`` of the solo phase the experiment transferred (``None`` if none)."""
+    prerequisites = experiment / "prerequisites.json"
+    solo = json.loads(prerequisites.read_text()).get("solo") if prerequisites.is_file() else None
+    record = Path(solo).parent.parent.parent / "run.json" if solo else None
+    return json.loads(record.read_text()) if record is not None and record.is_file() else None
+
+
+def copy_run(folder: Path, target: Path, commit: str) -> Path:
+    """Copies the finished run ``folder``'s result files into ``target`` (see the module)."""
+    status = read_status(folder)
+    if not status.get("train_done"):
+        raise ValueError(f"{folder} has not finished training (its status.json says {status.get('state')!r}): "
+                         "copy it once its job has finished")
+    experiment = Path(status["experiment"])
+    (target / ".hydra").mkdir(parents=True, exist_ok=True)
+    (target / "experiment").mkdir(exist_ok=True)
+    for name in HYDRA_FILES:
+        shutil.copyfile(folder / ".hydra" / name, target / ".hydra" / name)
+    for name in TEAM_SIZE_FILES:
+        if (folder / name).is_file():
+            shutil.copyfile(folder / name, target / name)
+    for path in experiment.glob("*.json"):
+        shutil.copyfile(path, target / "experiment" / path.name)
+    record = {"package_commit": commit, "solo_run": solo_run_record(experiment)}
+    write_text_atomically(target / COMMITTED_FILE, json.dumps(record, indent=1))
+    write_text_atomically(target / "status.json", json.dumps(status, indent=1))
+    return target
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    verbs = parser.add_subparsers(dest="verb", required=True)
+    find = verbs.add_parser("find", help="print the run folder launched with these overrides")
+    find.add_argument("runs", type=Path)
+    find.add_argument("overrides", nargs="+")
+    copy = verbs.add_parser("copy", help="copy a finished run's result files")
+    copy.add_argument("folder", type=Path)
+    copy.add_argument("target", type=Path)
+    copy.add_argument("--commit", required=True, help="the package commit the run ran from")
+    args = parser.parse_args()
+    if args.verb == "find":
+        folder = find_run(args.runs, args.overrides)
+        if folder is None:
+            raise SystemExit(f"no run under {args.runs} was launched with {' '.join(args.overrides)}")
+        print(folder)
+    else:
+        print(copy_run(args.folder, args.target, args.commit))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,98 @@
+#!/usr/bin/env bash
+# The evidence lane: the long cells (reproduce/RESULTS.md, "What the longer budgets left
+# open"), one run at a time per worker, each run's own result files committed to this
+# repository as soon as it finishes, so a lost machine costs only the runs in progress.
+#
+#   reproduce/lane.sh --venv DIR --out DIR --repo DIR [--worker K --workers N] [--cells a,b]
+#
+#   --venv     a non-editable install of the package (pip install -c constraints.txt
+#              ".[reproduce]" from a clean copy of a commit); its commit is read from
+#              DIR/package_commit, written by whoever installed it
+#   --out      reproduce.out of the runs (outside the checkout: checkpoints live there)
+#   --repo     the checkout the finished runs are committed to (reproduce/measured/<cell>/runs/)
+#   --worker K --workers N   this worker takes every N-th run from the K-th (0-based): two
+#              workers split the list without running the same run twice
+#   --cells    which cells (default all, in the issue's order): isac_nav, discovery, pogema
+#
+# A rerun skips finished runs (the job's status.json) and resumes killed ones from their
+# newest checkpoint; a run's results already committed are not committed again. A run's
+# files copied are kilobytes: its Hydra record, status.json (costs, state), team_sizes.json
+# and .csv, the marl-eval json of its evaluations (episode returns and task metrics),
+# prerequisites.json and the solo phase's run.json (its frames); never checkpoints.
+set -uo pipefail
+
+VENV="" OUT="" REPO="" WORKER=0 WORKERS=1 CELLS=isac_nav,discovery,pogema
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --venv) VENV=$2; shift 2 ;;
+    --out) OUT=$2; shift 2 ;;
+    --repo) REPO=$2; shift 2 ;;
+    --worker) WORKER=$2; shift 2 ;;
+    --workers) WORKERS=$2; shift 2 ;;
+    --cells) CELLS=$2; shift 2 ;;
+    -h|--help) sed -n '2,21p' "${BASH_SOURCE[0]}"; exit 0 ;;
+    *) echo "unknown option '$1' (see --help)" >&2; exit 2 ;;
+  esac
+done
+for option in VENV OUT REPO; do
+  [[ -n "${!option}" ]] || { echo "--${option,,} is required (see --help)" >&2; exit 2; }
+done
+[[ -x "$VENV/bin/python" ]] || { echo "--venv $VENV has no bin/python: install the package there first" >&2; exit 2; }
+[[ -f "$VENV/package_commit" ]] || {
+  echo "--venv $VENV has no package_commit file: write the commit you installed from into it" >&2; exit 2; }
+COMMIT=$(cat "$VENV/package_commit")
+
+# cell -> its folder in reproduce/measured and its runs (one line each: the job's overrides)
+declare -A FOLDER=([isac_nav]=long_isac_navigation [discovery]=long_ippo_discovery [pogema]=long_ippo_pogema)
+runs_of() {
+  local base seed
+  case "$1" in
+    isac_nav) base="scale=long reproduce.figure=fig3 algorithm=isac task=vmas/navigation task.n_agents=8"
+      for seed in 0 1 2; do
+        for model in "model=solo" "model=mates" "model=mates model.lr=1e-5 critic_model.lr=5e-4" \
+                     "model=layers/mlp" "model=finetune"; do echo "$base $model seed=$seed"; done
+      done ;;
+    discovery) base="scale=long reproduce.figure=fig3 algorithm=ippo task=vmas/discovery_lidar task.n_agents=8"
+      for seed in 0 1 2; do
+        for model in solo mates layers/mlp finetune; do echo "$base model=$model seed=$seed"; done
+      done ;;
+    pogema) base="scale=long reproduce.figure=fig3 algorithm=ippo task=pogema/lifelong"
+      for seed in 0 1 2; do
+        for model in solo mates mates_nh layers/pogema_resnet adapter_only; do echo "$base model=$model seed=$seed"; done
+      done ;;
+    *) echo "unknown cell '$1': isac_nav, discovery or pogema" >&2; exit 2 ;;
+  esac
+}
+
+# copies a finished run's result files into the repository (benchmarl_mates.reproduce.lane) and commits them
+commit_run() {
+  local folder=$1 cell=$2 target message
+  target="$REPO/reproduce/measured/${FOLDER[$cell]}/runs/${folder#"$OUT/runs/long/"}"
+  [[ -f "$target/status.json" ]] && return 0
+  "$VENV/bin/python" -m benchmarl_mates.reproduce.lane copy "$folder" "$target" --commit "$COMMIT" || return 1
+  message="Lane run finished: ${FOLDER[$cell]} ${folder#"$OUT/runs/long/"} (package $COMMIT)"
+  for attempt in 1 2 3 4 5 6; do
+    if git -C "$REPO" add -- "$target" && git -C "$REPO" commit -q -m "$message" -- "$target"; then
+      echo "[lane] committed $target"; return 0
+    fi
+    sleep 20  # another git command holds the index
+  done
+  echo "[lane] could not commit $target: commit it by hand" >&2
+}
+
+export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
+i=0
+for cell in ${CELLS//,/ }; do
+  while read -r overrides; do
+    if (( i++ % WORKERS != WORKER )); then continue; fi
+    # shellcheck disable=SC2086 # the overrides are words
+    "$VENV/bin/python" -m benchmarl_mates.reproduce.job $overrides reproduce.out="$OUT" reproduce.threads=1
+    # shellcheck disable=SC2086
+    folder=$("$VENV/bin/python" -m benchmarl_mates.reproduce.lane find "$OUT/runs/long" $overrides)
+    if [[ -n "$folder" ]] && "$VENV/bin/python" -c 'import json,sys; s=json.load(open(sys.argv[1])); sys.exit(not (s.get("train_done") and s.get("team_sizes_done")))' "$folder/status.json"; then
+      commit_run "$folder" "$cell"
+    else
+      echo "[lane] not finished: $overrides" >&2
+    fi
+  done < <(runs_of "$cell")
+done
