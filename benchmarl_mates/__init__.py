@@ -16,12 +16,14 @@ def register() -> None:
     from benchmarl_mates.algorithms.r2bc import R2bcIppoConfig, R2bcIsacConfig
     from benchmarl_mates.methods import ALL_ALGORITHMS, METHODS, RunSchema, actor_node, critic_node, variant_node
     from benchmarl_mates.models import package_model_configs
+    from benchmarl_mates.models.critic_mlp import CriticMlpConfig
     from benchmarl_mates.tasks.plugins import load_task_plugins
     from benchmarl_mates.tasks.pogema.task import PogemaLifelongTaskConfig, PogemaTask
     from benchmarl_mates.tasks.registry import DEFAULTS, PROFILES
     from benchmarl_mates.tasks.vmas import DiscoveryLidarTaskConfig, MatesVmasTask
 
     model_config_registry.update({c.registry_name: c for c in package_model_configs()})
+    model_config_registry["critic_mlp"] = CriticMlpConfig
     task_config_registry.update(
         {"vmas/discovery_lidar": MatesVmasTask.DISCOVERY_LIDAR, "pogema/lifelong": PogemaTask.LIFELONG}
     )
@@ -46,6 +48,9 @@ def register() -> None:
         DEFAULTS[plugin.name] = dict(plugin.defaults)
         environment, task = plugin.name.split("/")
         store.store(name=task, group=f"task/{environment}", node=dict(plugin.defaults))
+    # BenchMARL's layers/mlp with the critic's own learning rate (models/critic_mlp.py)
+    store.store(name="critic_mlp", group="model/layers",
+                node={"defaults": ["/model/layers/mlp@_here_", "_self_"], "name": "critic_mlp", "lr": None})
     for config in package_model_configs():
         if not config.has_own_yaml():
             store.store(name=config.registry_name, group="model/layers", node=config.layers_node())

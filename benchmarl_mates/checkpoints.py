@@ -30,6 +30,18 @@ NETWORK_PREFIXES = {
 }
 
 
+#: BenchMARL algorithm -> the family of its loss, as a checkpoint's contents tell it
+LOSS_FAMILIES = {"ippo": "ppo", "mappo": "ppo", "isac": "sac", "masac": "sac", "iddpg": "ddpg", "maddpg": "ddpg",
+                 "iql": "q", "vdn": "q", "qmix": "q"}
+#: each family's name in the errors: its algorithms and what its policy outputs
+FAMILY_NAMES = {
+    "ppo": "PPO (IPPO, MAPPO: a stochastic actor, logits or loc and scale, beside a state-value critic)",
+    "sac": "SAC (ISAC, MASAC: a stochastic actor beside Q-networks and a temperature)",
+    "ddpg": "DDPG (IDDPG, MADDPG: a deterministic actor beside a Q-network)",
+    "q": "Q-learning (IQL, VDN, QMIX: the policy is a Q-network, one value per action)",
+}
+
+
 class CheckpointError(ValueError):
     """A checkpoint does not fit the model it is loaded into; the message names the fix."""
 
@@ -113,6 +125,28 @@ def critic_kind(checkpoint: str | Path, group: str) -> str:
     state = load_checkpoint(checkpoint).get(f"loss_{group}", {})
     q_prefixes = ("qvalue_network_params.", "value_network_params.")
     return "qvalue" if any(k.startswith(q_prefixes) for k in state) else "value"
+
+
+def loss_family(checkpoint: str | Path, group: str) -> str:
+    """The family of the loss that wrote ``loss_<group>`` (a key of :data:`FAMILY_NAMES`), from
+    the networks it holds: PPO's ``critic_network``, SAC's ``qvalue_network`` and
+    ``log_alpha``, DDPG's ``actor_network`` beside a ``value_network``, Q-learning's
+    ``value_network`` (IQL) or ``local_value_network`` (VDN, QMIX) alone."""
+    keys = [k for k in load_checkpoint(checkpoint).get(f"loss_{group}", {}) if isinstance(k, str)]
+
+    def holds(prefix: str) -> bool:
+        return any(k.startswith(prefix) for k in keys)
+
+    if holds("critic_network_params."):
+        return "ppo"
+    if holds("qvalue_network_params.") or "log_alpha" in keys:
+        return "sac"
+    if holds("actor_network_params.") and holds("value_network_params."):
+        return "ddpg"
+    if holds("value_network_params.") or holds("local_value_network_params."):
+        return "q"
+    raise CheckpointError(f"{checkpoint}: loss_{group} holds none of the networks of BenchMARL's algorithms "
+                          f"(its keys begin {sorted({k.split('.')[0] for k in keys})}).")
 
 
 def agents_held(checkpoint: str | Path, group: str) -> Optional[int]:

@@ -12,15 +12,18 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
-from benchmarl_mates.methods import check_method_algorithm
-from benchmarl_mates.tasks.registry import check_task_config
+from benchmarl_mates.methods import check_method_algorithm, METHODS
+from benchmarl_mates.tasks.registry import check_algorithm_task, check_task_config
 
 
 def check_job_task(config: DictConfig) -> None:
-    """The method under the algorithm, then the task's profile check on ``task.*``, of a
-    job config (with its ``hydra`` node)."""
+    """The method under the algorithm, the algorithm on the task (for this package's
+    methods), then the task's profile check on ``task.*``, of a job config (with its
+    ``hydra`` node)."""
     choices = config.hydra.runtime.choices
     check_method_algorithm(choices.model, choices.algorithm)
+    if choices.model in METHODS and not choices.model.startswith("layers/"):
+        check_algorithm_task(choices.algorithm, choices.task)
     check_task_config(choices.task, OmegaConf.to_container(config.task, resolve=True))
 
 

@@ -7,12 +7,13 @@ in :data:`METHODS`; everything else is generated from that line.
 model's ``layers/<actor>`` node plus its options, bringing ``critic_for/<method>/<algorithm>``
 and the runnable default experiment ``experiment/mates.yaml``), ``model/critic_for/<method>/
 <algorithm>`` (the critic under that algorithm: the method's own where the algorithm's
-critic is decentralised, BenchMARL's ``layers/mlp`` from scratch where it is centralised or
-where the policy is the Q-network), and for every algorithm the method runs under
+critic is decentralised, BenchMARL's MLP from scratch with a learning rate of its own
+(``layers/critic_mlp``) where it is centralised, ``layers/mlp`` where the policy is the
+Q-network and no critic is built), and for every algorithm the method runs under
 ``mates_variant/<method>/<algorithm>``, which the primary config includes
 (``conf/config.yaml``): this package's algorithm class (which prepares the models and keeps
-frozen tensors out of the optimizers), the method's settings nodes and, where the policy is
-the Q-network (IQL, VDN, QMIX), the critic's value-head option on it.
+frozen tensors out of the optimizers), and the method's settings nodes. Where the policy is the
+Q-network (IQL, VDN, QMIX), MATES trains its adapter alone.
 """
 from __future__ import annotations
 
@@ -21,17 +22,21 @@ from typing import Any, Dict, Mapping, Optional, Tuple
 
 from omegaconf import MISSING
 
-from benchmarl_mates.algorithms.common import CENTRALISED_CRITIC, NO_CRITIC
+from benchmarl_mates.algorithms.common import CENTRALISED_CRITIC, NO_CRITIC, SOLO_CRITIC
 from benchmarl_mates.algorithms.variants import ENTRIES
 
 #: every BenchMARL algorithm with a decentralised actor (algorithms/variants.py)
 ALL_ALGORITHMS: Tuple[str, ...] = tuple(ENTRIES)
-#: those with a solo value head, the critic's (decentralised critics) or the Q-network's
-#: (Q-value policies): MATES-NH means something there; a centralised critic trains from scratch
-SOLO_HEAD_ALGORITHMS: Tuple[str, ...] = tuple(n for n, e in ENTRIES.items() if e.facts.critic != CENTRALISED_CRITIC)
-#: the critic every method has where the algorithm's is centralised (or is never built):
-#: BenchMARL's own, trained from scratch
+#: those with a solo critic, whose value head MATES trains and MATES-NH does not: MATES-NH
+#: means something there alone (a centralised critic trains from scratch; a Q-value policy's
+#: last layer is the policy's own, which MATES never trains)
+SOLO_HEAD_ALGORITHMS: Tuple[str, ...] = tuple(n for n, e in ENTRIES.items() if e.facts.critic == SOLO_CRITIC)
+#: the critic every method has where the algorithm's is never built (the Q-value policies):
+#: BenchMARL's own
 PLAIN_CRITIC = "layers/mlp"
+#: the critic where the algorithm's is centralised: BenchMARL's MLP from scratch, with a
+#: learning rate of its own (``critic_model.lr``, by default the actor's ``model.lr``)
+CENTRALISED_CRITIC_MODEL = "layers/critic_mlp"
 
 
 @dataclass
@@ -94,7 +99,7 @@ METHODS: Dict[str, Method] = {
     # uniform random actions (ablation); the critic never acts and nothing trains
     "random": Method("Random policy", "random_policy", "frozen_backbone", critic_options=FROM_SCRATCH),
     # the adapter's architecture alone, from scratch (ablation)
-    "adapter_only": Method("Adapter-only", "adapter_only", "adapter_only"),
+    "adapter_only": Method("Adapter-only", "adapter_only", "adapter_only", critic_options=follows_actor("lr")),
     # MATES on a frozen randomly initialised network, seeded by the experiment; no solo phase
     "frozen_random": Method(
         "Frozen random backbone", "mates", "mates", FROM_SCRATCH,
@@ -129,7 +134,11 @@ def check_method_algorithm(model: str, algorithm: str) -> None:
     method = METHODS.get(model)
     if method is None or model.startswith("layers/") or algorithm in method.algorithms:
         return
-    if model == "mates_nh" and algorithm in ENTRIES:
+    if model == "mates_nh" and algorithm in ENTRIES and ENTRIES[algorithm].facts.critic == NO_CRITIC:
+        why = (f"MATES-NH differs from MATES only in the solo critic's value head, and under {algorithm} "
+               "the policy is the Q-network, whose last layer is the single-agent policy's own, which MATES "
+               "never trains: MATES there trains the adapter alone, which is what MATES-NH would be: use model=mates")
+    elif model == "mates_nh" and algorithm in ENTRIES:
         why = (f"MATES-NH differs from MATES only in the solo critic's value head, and under "
                f"{algorithm} the critic is BenchMARL's centralised one, trained from scratch: use model=mates")
     elif algorithm in ENTRIES:
@@ -158,7 +167,9 @@ def actor_node(name: str, method: Method) -> dict:
 def critic_node(method: Method, algorithm: str) -> dict:
     """The ``model/critic_for/<name>/<algorithm>`` node: the critic's model and its options
     under ``algorithm`` (BenchMARL's own critic where it is not the solo critic)."""
-    if algorithm in ENTRIES and ENTRIES[algorithm].facts.critic in (CENTRALISED_CRITIC, NO_CRITIC):
+    if algorithm in ENTRIES and ENTRIES[algorithm].facts.critic == CENTRALISED_CRITIC:
+        return {"defaults": [f"/model/{CENTRALISED_CRITIC_MODEL}@_here_", "_self_"], "lr": "${oc.select:model.lr,null}"}
+    if algorithm in ENTRIES and ENTRIES[algorithm].facts.critic == NO_CRITIC:
         return {"defaults": [f"/model/{PLAIN_CRITIC}@_here_", "_self_"]}
     return {"defaults": [f"/model/layers/{method.critic}@_here_", "_self_"], **method.critic_options}
 
@@ -166,10 +177,7 @@ def critic_node(method: Method, algorithm: str) -> dict:
 def variant_node(method: Method, algorithm: str) -> dict:
     """The ``mates_variant/<method>/<algorithm>`` node (package ``_global_``): the
     algorithm class and each settings node, copied whole into the algorithm config (a dict
-    there, so that BenchMARL's reload can update it; the algorithm types and checks it);
-    where the policy is the Q-network, the critic's ``train_head`` on it."""
-    q_policy = ENTRIES[algorithm].facts.critic == NO_CRITIC
-    head = {"train_head": method.critic_options["train_head"]} if "train_head" in method.critic_options else {}
+    there, so that BenchMARL's reload can update it; the algorithm types and checks it)."""
     return {
         "defaults": [
             f"/algorithm/{method.algorithm}_{algorithm}_config@algorithm",
@@ -180,5 +188,4 @@ def variant_node(method: Method, algorithm: str) -> dict:
         # the whole node, so that a key it does not have (+pegmarl.<typo>=...) reaches the
         # algorithm, which refuses it (option_checks.settings_from)
         "algorithm": {name: f"${{{name}}}" for name in method.settings},
-        **({"model": head} if q_policy and head else {}),
     }

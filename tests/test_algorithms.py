@@ -1,7 +1,8 @@
-"""MATES under every BenchMARL algorithm with a decentralised actor beyond the paper's two
-(``algorithms/variants.py``), at CI size on Navigation (continuous, or discrete for the
-Q-value algorithms): what trains, what is frozen, the counts, where the critic comes from.
-The default suite trains MATES under each algorithm; ``-m slow`` every method under each."""
+"""MATES under every BenchMARL algorithm with a decentralised actor (``algorithms/variants.py``),
+at CI size on Navigation (continuous, or discrete for the Q-value algorithms): what trains,
+what is frozen (the solo policy, the solo critic and every target copy, bit for bit), the
+counts, where the critic comes from, which setting sets each learning rate. The default
+suite trains MATES under each algorithm; ``-m slow`` every method under each."""
 import pytest
 import torch
 
@@ -15,9 +16,9 @@ from benchmarl_mates.methods import METHODS, model_level_methods
 from benchmarl_mates.models.roles import ADAPTER, FROZEN, SoloBackedConfig, VALUE_HEAD
 from conftest import assert_roles_applied, solo_tensors
 
-#: the algorithms the paper did not run, each on its CI task
+#: every algorithm, each on its CI task
 NEW = {
-    "mappo": [], "masac": [], "maddpg": [], "iddpg": [],
+    "ippo": [], "isac": [], "mappo": [], "masac": [], "maddpg": [], "iddpg": [],
     "iql": ["experiment.prefer_continuous_actions=false"],
     "vdn": ["experiment.prefer_continuous_actions=false"],
     "qmix": ["experiment.prefer_continuous_actions=false"],
@@ -78,16 +79,20 @@ def test_every_method_under_every_algorithm_trains_what_it_should(tmp_path, clas
         assert any(isinstance(m, Mlp) for m in critic.modules()) and not isinstance(experiment.critic_model_config, SoloBackedConfig)
     assert sum(p.numel() for p in own.values()) == (classic(algorithm)[1] if facts.critic != SOLO_CRITIC else 0)
     if method == "mates":
-        heads = {"iddpg": 257, "iql": 256 * 9 + 9, "vdn": 256 * 9 + 9, "qmix": 256 * 9 + 9}
-        adapters = _adapter(D) + (_adapter(D + 2) if algorithm == "iddpg" else 0)  # IDDPG: one (o, a) adapter for its Q
+        heads = {"ippo": 257, "iddpg": 257, "isac": 2 * 257}
+        # the critic's adapters: IPPO's on the observation, IDDPG's one and ISAC's two on (o, a);
+        # a Q-value policy trains its adapter alone (its last layer is the solo policy's own)
+        critic_adapters = {"ippo": _adapter(D), "iddpg": _adapter(D + 2), "isac": 2 * _adapter(D + 2)}
+        adapters = _adapter(D) + critic_adapters.get(algorithm, 0)
         assert counts.parts[ADAPTER] == adapters and counts.parts.get(VALUE_HEAD, 0) == heads.get(algorithm, 0)
         assert counts.trainable == adapters + heads.get(algorithm, 0) + classic(algorithm)[1] * (facts.critic != SOLO_CRITIC) + (
-            1 if algorithm == "masac" else 0)
+            1 if algorithm in ("isac", "masac") else 0)
     assert ("solo phase" in printed) == (method in {"mates", "mates_nh", "solo", "solo_visible", "finetune"})
     if "solo phase" in printed:
         assert f"solo phase: {facts.solo} on the single-agent counterpart" in printed or "solo phase reused" in printed
 
     before = {n: p.detach().clone() for n, p in loss.named_parameters()}
+    targets = {n: b.clone() for n, b in loss.named_buffers() if n.startswith("target_")}
     experiment.run()
     params = dict(loss.named_parameters())
     for name, param in params.items():
@@ -106,23 +111,94 @@ def test_every_method_under_every_algorithm_trains_what_it_should(tmp_path, clas
         for name, param in frozen:
             (value,) = [v for k, v in solo.items() if k.endswith(name[name.index("mlp."):])]
             assert torch.equal(param, value), name
+    # the frozen solo critic is the solo checkpoint's too (ISAC's: each Q-slot its own solo Q-network)
+    critic_params = {"ippo": "critic_network_params", "isac": "qvalue_network_params", "iddpg": "value_network_params"}
+    if algorithm in critic_params and method in {"mates", "mates_nh", "solo", "solo_visible"}:
+        solo_critic = solo_tensors(checkpoint, critic_params[algorithm].split("_network")[0])
+        frozen_critic = [(n, p) for n, p in getattr(loss, critic_params[algorithm]).flatten_keys(".").items()
+                         if declared.get(f"{critic_params[algorithm]}.{n}") == FROZEN]
+        assert frozen_critic
+        for name, param in frozen_critic:
+            (value,) = [v for k, v in solo_critic.items() if k.endswith(name[name.index("mlp."):])]
+            assert torch.equal(param, value), name
+    # every target copy of a frozen tensor is bit-equal to it and to itself before training
+    frozen_names = {n for n, p in params.items() if not p.requires_grad}
+    for name, target in targets.items():
+        online = name[len("target_"):]
+        if online in frozen_names:
+            after = dict(loss.named_buffers())[name]
+            assert torch.equal(after, targets[name]) and torch.equal(after, params[online]), name
 
 
-def test_q_value_policies_take_the_methods_value_head_option():
+def test_a_q_value_policy_never_trains_its_solo_layers_unless_asked_and_then_says_so(tmp_path, capsys):
     from benchmarl_mates.compose import compose_config
 
     def head(algorithm, method):
         return compose_config([f"algorithm={algorithm}", f"model={method}", "task=vmas/navigation"]).model.train_head
 
-    assert head("iql", "mates") and not head("iql", "mates_nh") and head("qmix", "mates")
-    assert not head("ippo", "mates") and not head("mappo", "mates")  # there the critic's head trains
+    # the policy's own last layer is the single-agent policy's: MATES trains the adapter alone
+    assert not any(head(a, "mates") for a in ("iql", "vdn", "qmix", "ippo", "mappo"))
+    experiment = _build(tmp_path, "iql", "mates", "model.train_head=true")
+    assert ("model.train_head=true under iql: the policy is the Q-network, so its last layer, the single-agent "
+            "policy's own, trains: partial fine-tuning") in capsys.readouterr().out
+    counts = experiment_parameter_counts(experiment)["agents"]
+    assert counts.parts[VALUE_HEAD] == 256 * 9 + 9 and counts.trainable == _adapter(D) + 256 * 9 + 9
 
 
-@pytest.mark.parametrize("algorithm", ["mappo", "masac", "maddpg"])
-def test_mates_nh_is_refused_where_the_critic_is_trained_from_scratch(tmp_path, algorithm):
+@pytest.mark.parametrize("algorithm,why", [
+    *((a, r"the critic is BenchMARL's centralised one, trained from scratch") for a in ("mappo", "masac", "maddpg")),
+    *((a, r"the policy is the Q-network, whose last layer is the single-agent policy's own, which MATES never "
+          r"trains: MATES there trains the adapter alone") for a in ("iql", "vdn", "qmix")),
+])
+def test_mates_nh_is_refused_where_it_would_be_mates_or_mean_nothing(tmp_path, algorithm, why):
     with pytest.raises(ValueError, match=rf"model=mates_nh does not run under algorithm={algorithm}: MATES-NH differs "
-                                         r"from MATES only in the solo critic's value head.*use model=mates"):
+                                         rf"from MATES only in the solo critic's value head.*{why}.*use model=mates"):
         _build(tmp_path, algorithm, "mates_nh")
+
+
+#: every learning-rate setting, each a value of its own so that the test tells them apart
+RATES = {"model.lr": 1.1e-4, "critic_model.lr": 2.2e-4, "algorithm.alpha_lr": 3.3e-4, "algorithm.mixer_lr": 4.4e-4}
+
+
+@pytest.mark.parametrize("algorithm", list(NEW))
+def test_each_learning_rate_setting_reaches_the_tensors_it_names(tmp_path, algorithm, capsys):
+    facts = ENTRIES[algorithm].facts
+    given = {k: v for k, v in RATES.items() if k == "model.lr" or (k == "critic_model.lr" and facts.critic_loss)
+             or (k == "algorithm.alpha_lr" and algorithm in ("isac", "masac")) or (k == "algorithm.mixer_lr" and algorithm == "qmix")}
+    experiment = _build(tmp_path, algorithm, "mates", *(f"{k}={v}" for k, v in given.items()))
+    printed = capsys.readouterr().out
+    loss, optimizers = experiment.losses["agents"], experiment.optimizers["agents"]
+    rate_of = {id(p): (g["lr"], g["setting"]) for o in optimizers.values() for g in o.param_groups for p in g["params"]}
+    policy = {id(p) for p in _policy(loss, algorithm).values() if p.requires_grad}
+    critic = {id(p) for name in ("critic_network_params", "qvalue_network_params", "value_network_params")
+              if facts.critic_loss and getattr(loss, name, None) is not None
+              for p in getattr(loss, name).values(True, True) if p.requires_grad}
+    expected = {**{i: "model.lr" for i in policy}, **{i: "critic_model.lr" for i in critic}}
+    if algorithm in ("isac", "masac"):
+        expected[id(loss.log_alpha)] = "algorithm.alpha_lr"
+    for i in {id(p) for p in loss.parameters() if p.requires_grad} - set(expected):
+        assert algorithm == "qmix"  # what no network of the policy holds is QMIX's mixer
+        expected[i] = "algorithm.mixer_lr"
+    assert set(rate_of) == set(expected) and policy
+    for i, setting in expected.items():
+        assert rate_of[i] == (given[setting], setting), (setting, rate_of[i])
+    # the set-up line names each optimizer's groups with their rate and setting
+    for setting, value in given.items():
+        assert f"at {value:g} ({setting})" in printed
+    # an unset rate is experiment.lr, and says so
+    default = _build(tmp_path, algorithm, "mates")
+    assert {g["lr"] for o in default.optimizers["agents"].values() for g in o.param_groups} == {default.config.lr}
+    assert "(model.lr unset: experiment.lr)" in capsys.readouterr().out
+
+
+def test_the_critic_warm_up_holds_the_actor_under_a_centralised_critic(tmp_path):
+    experiment = _build(tmp_path, "mappo", "mates", "algorithm.critic_warmup_frames=100000")
+    loss = experiment.losses["agents"]
+    actor = {n: p.detach().clone() for n, p in _policy(loss, "mappo").items() if p.requires_grad}
+    critic = {n: p.detach().clone() for n, p in loss.critic_network_params.flatten_keys(".").items()}
+    experiment.run()
+    assert all(torch.equal(p, actor[n]) for n, p in _policy(loss, "mappo").items() if n in actor)
+    assert any(not torch.equal(p, critic[n]) for n, p in loss.critic_network_params.flatten_keys(".").items())
 
 
 @pytest.mark.parametrize("method", ["pegmarl", "r2bc"])

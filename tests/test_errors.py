@@ -98,7 +98,14 @@ BAD_OVERRIDES = {
     "unknown adapter input norm": (["model.adapter_input_norm=batch"], r"model.adapter_input_norm must be one of \('none', 'layer'\), got 'batch'"),
     "unknown solo experiment field": (["+solo.experiment.max_frames=10"], r"solo.experiment has unknown experiment fields \['max_frames'\]"),
     "unknown solo algorithm field": (["+solo.algorithm.entropy=0.1"], r"solo.algorithm has unknown algorithm fields \['entropy'\]: .*\+solo.algorithm.entropy_coef=0.0"),
-    "MATES-NH with a centralised critic": (["algorithm=mappo", "model=mates_nh"], r"model=mates_nh does not run under algorithm=mappo: .*use model=mates\. It runs under algorithm=ippo\|isac\|iddpg\|iql\|vdn\|qmix\."),
+    "MATES-NH with a centralised critic": (["algorithm=mappo", "model=mates_nh"], r"model=mates_nh does not run under algorithm=mappo: .*use model=mates\. It runs under algorithm=ippo\|isac\|iddpg\."),
+    "MATES-NH under a Q-value policy": (["algorithm=qmix", "model=mates_nh", "experiment.prefer_continuous_actions=false"], r"model=mates_nh does not run under algorithm=qmix: .*the policy is the Q-network.*use model=mates"),
+    # algorithms and tasks that cannot go together, refused before the solo phase
+    "MAPPO on POGEMA": (["algorithm=mappo", "task=pogema/lifelong"], r"algorithm=mappo on task=pogema/lifelong: mappo's centralised critic is BenchMARL's MLP.*POGEMA's are images.*On pogema/lifelong MATES runs under algorithm=ippo\|iql\|vdn\|qmix\."),
+    "MASAC on POGEMA": (["algorithm=masac", "task=pogema/lifelong"], r"algorithm=masac on task=pogema/lifelong: masac's centralised critic"),
+    "ISAC on POGEMA": (["algorithm=isac", "task=pogema/lifelong"], r"algorithm=isac on task=pogema/lifelong: the POGEMA solo network is the Follower ResNet"),
+    "IDDPG on POGEMA": (["algorithm=iddpg", "task=pogema/lifelong"], r"algorithm=iddpg on task=pogema/lifelong: iddpg does not act in discrete actions, which are the ones pogema/lifelong has\. On pogema/lifelong MATES runs under"),
+    "MADDPG on POGEMA, Solo": (["algorithm=maddpg", "model=solo", "task=pogema/lifelong"], r"algorithm=maddpg on task=pogema/lifelong: maddpg does not act in discrete actions"),
     "an expert-guided baseline under MASAC": (["algorithm=masac", "model=r2bc"], r"model=r2bc does not run under algorithm=masac: R2BC is the paper's baseline under IPPO and ISAC only"),
     "observe all goals": (["task.observe_all_goals=true"], r"observe_all_goals=True .* no single-agent counterpart"),
     "no agents": (["task.n_agents=0"], r"task.n_agents=0: vmas/navigation needs at least one agent; set task.n_agents to 1"),
@@ -192,8 +199,26 @@ def test_a_record_less_solo_of_another_algorithm_names_the_critic(tmp_path, trai
     checkpoint = _without_record(tmp_path, solo_run(tmp_path, algorithm=trained).checkpoint())
     command = ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.checkpoint={checkpoint}")
     command[0] = f"algorithm={used}"
-    kind = "Q-networks" if trained == "isac" else "a state-value network"
-    with pytest.raises(CheckpointError, match=f"The solo critic in .* is {kind}.*this run's algorithm"):
+    # read from what the checkpoint holds: its loss's family, named with its algorithms
+    theirs, ours = ("SAC", "PPO") if trained == "isac" else ("PPO", "SAC")
+    with pytest.raises(CheckpointError, match=rf"The solo checkpoint .* was written by a {theirs} \(.*\) loss, and this "
+                                              rf"run's algorithm reads a {ours} \(.*\) one.*Point solo.checkpoint at"):
+        experiment_from_overrides(command)
+
+
+@pytest.mark.parametrize("trained,used", [("ippo", "iql"), ("iql", "ippo")])
+def test_a_discrete_ppo_actor_and_a_q_network_of_the_same_shapes_are_told_apart(tmp_path, trained, used):
+    # IPPO's discrete actor (18 -> 256 -> 256 -> 9) has the shapes of IQL's Q-network: logits
+    # would load as Q-values; the loss's own networks tell them apart
+    discrete = "experiment.prefer_continuous_actions=false"
+    solo = experiment_from_overrides([*ci_overrides(tmp_path, "mates", "vmas/navigation", discrete)[1:],
+                                      f"algorithm={trained}"]).model_config.checkpoint
+    checkpoint = _without_record(tmp_path, __import__("pathlib").Path(solo))
+    command = [*ci_overrides(tmp_path, "mates", "vmas/navigation", discrete, f"solo.checkpoint={checkpoint}")[1:],
+               f"algorithm={used}"]
+    theirs, ours = ("PPO", "Q-learning") if trained == "ippo" else ("Q-learning", "PPO")
+    with pytest.raises(CheckpointError, match=rf"written by a {theirs} \(.*\) loss, and this run's algorithm reads a "
+                                              rf"{ours} \(.*\) one: its policy's outputs would be read as something else"):
         experiment_from_overrides(command)
 
 

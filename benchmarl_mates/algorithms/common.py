@@ -14,7 +14,8 @@ from the role its model declares (``models/roles.py``), ISAC's expanded Q-slots 
 A policy with nothing to train makes its loss train nothing: its critic (or mixer) and
 SAC's temperature serve only the policy's updates.
 Optimizers: BenchMARL hands every loss parameter to Adam, frozen ones included; these
-algorithms hand over only those with ``requires_grad``, at the model config's ``lr``.
+algorithms hand over only those with ``requires_grad``, each group at the rate of the
+setting that names it (``algorithms/learning_rates.py``), printed at set-up.
 
 What differs between BenchMARL's algorithms is said once per algorithm, in its
 :class:`LossFacts` (``algorithms/variants.py``).
@@ -25,22 +26,23 @@ import dataclasses
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Dict, Iterable, List, Optional, Tuple
+from typing import Dict, List, Optional, Set, Tuple
 
-import torch
 
 from benchmarl.algorithms import algorithm_config_registry
 
 from benchmarl_mates.accounting import report_parameters
+from benchmarl_mates.algorithms.learning_rates import describe, EXPERIMENT_LR, param_group, Rate
 from benchmarl_mates.atomic_write import write_text_atomically
+from benchmarl_mates.checkpoints import LOSS_FAMILIES
 from benchmarl_mates.models.roles import apply_roles, loss_roles, SoloBackedConfig
 from benchmarl_mates.option_checks import check_experiment, settings_from
-from benchmarl_mates.prerequisites.run import algorithm_fields, spec_shapes
+from benchmarl_mates.prerequisites.run import algorithm_fields, algorithm_name, spec_shapes
 from benchmarl_mates.prerequisites.settings import preserved_random_state, resolve_checkpoint, RunSettings
 from benchmarl_mates.prerequisites.solo import solo_phase
 from benchmarl_mates.tasks.counterpart import check_counterpart
 from benchmarl_mates.tasks.profile import task_name
-from benchmarl_mates.tasks.registry import PROFILES, profile_of
+from benchmarl_mates.tasks.registry import check_algorithm_task, PROFILES, profile_of
 from benchmarl_mates.tasks.solo_view import read_solo_view
 
 
@@ -51,24 +53,6 @@ PREREQUISITES_FILE = "prerequisites.json"
 def model_lr(model_config) -> Optional[float]:
     """The model config's own learning rate (this package's models have one), else ``None``."""
     return getattr(model_config, "lr", None)
-
-
-def trainable_param_groups(
-    parameters: Dict[str, Iterable[torch.Tensor]], lrs: Dict[str, Optional[float]]
-) -> Dict[str, List[Dict]]:
-    """BenchMARL's ``{loss name: parameters}`` -> ``{loss name: [one Adam param group]}`` of
-    the trainable tensors, with the loss's ``lr`` where one is set.
-
-    A loss with nothing to train (e.g. the Solo baseline's) is dropped: it gets no
-    optimizer, which BenchMARL's update loop allows."""
-    groups = {}
-    for name, params in parameters.items():
-        group = {"params": [p for p in params if p.requires_grad]}
-        if lrs.get(name) is not None:
-            group["lr"] = lrs[name]
-        if group["params"]:
-            groups[name] = [group]
-    return groups
 
 
 #: where the critic of a MATES algorithm comes from (``LossFacts.critic``)
@@ -124,6 +108,11 @@ class MatesAlgorithm:
                 "experiment.max_n_frames (or experiment.max_n_iters)."
             )
         name = task_name(self.experiment.task)
+        check_algorithm_task(algorithm_name(self.experiment.algorithm_config), name)
+        if self.facts.critic == NO_CRITIC and getattr(self.model_config, "train_head", False):
+            print(f"[benchmarl-mates] model.train_head=true under {algorithm_name(self.experiment.algorithm_config)}: "
+                  "the policy is the Q-network, so its last layer, the single-agent policy's own, trains: partial "
+                  "fine-tuning of the solo policy, not MATES (whose solo policy stays frozen)", flush=True)
         self._prepare_models(name)
         if name in PROFILES:
             self._attach_callbacks(profile_of(name).callbacks())
@@ -198,8 +187,9 @@ class MatesAlgorithm:
 
     def solo_checks(self) -> Dict:
         """What this algorithm's solo checkpoint must hold beyond its record and shapes
-        (arguments of ``check_prerequisite_checkpoint``)."""
-        return {}
+        (arguments of ``check_prerequisite_checkpoint``): the loss family of its solo
+        algorithm, read from the checkpoint's own contents."""
+        return {"family": LOSS_FAMILIES[self.facts.solo]}
 
     def solo_networks(self, task: str) -> Tuple[Dict, Dict]:
         """The solo actor's and critic's model config dicts: the models' backbones, or the
@@ -252,10 +242,34 @@ class MatesAlgorithm:
         # nothing to train keeps target == online: no target updater
         return loss, use_target and any(p.requires_grad for p in loss.parameters())
 
-    def _get_parameters(self, group: str, loss) -> Dict[str, Iterable]:
+    def learning_rates(self, loss) -> Dict[str, List[Tuple[Rate, Optional[Set[int]]]]]:
+        """``{loss name: [(rate, ids of the parameters it takes, or None: the rest)]}``
+        (``algorithms/learning_rates.py``); a loss not named here trains at ``experiment.lr``."""
+        rates = {self.facts.actor_loss: [(Rate("model.lr", model_lr(self.model_config)), None)]}
+        if self.facts.critic_loss is not None:
+            rates[self.facts.critic_loss] = [(Rate("critic_model.lr", model_lr(self.critic_model_config)), None)]
+        return rates
+
+    def _get_parameters(self, group: str, loss) -> Dict[str, List[Dict]]:
+        """BenchMARL's ``{loss name: parameters}`` -> ``{loss name: Adam param groups}`` of
+        the trainable tensors at their rates; a loss with nothing to train (the Solo
+        baseline's) gets no optimizer, which BenchMARL's update loop allows."""
         parameters = super()._get_parameters(group, loss)
         report_parameters(group, loss)
-        lrs = {self.facts.actor_loss: model_lr(self.model_config)}
-        if self.facts.critic_loss is not None:
-            lrs[self.facts.critic_loss] = model_lr(self.critic_model_config)
-        return trainable_param_groups(parameters, lrs)
+        rates = self.learning_rates(loss)
+        optimizers = {}
+        for name, params in parameters.items():
+            trainable, taken, groups = [p for p in params if p.requires_grad], set(), []
+            for rate, ids in rates.get(name, [(Rate(EXPERIMENT_LR, None), None)]):
+                chosen = [p for p in trainable if id(p) not in taken and (ids is None or id(p) in ids)]
+                taken.update(id(p) for p in chosen)
+                if chosen:
+                    groups.append(param_group(chosen, rate, self.experiment_config.lr))
+            if groups:
+                optimizers[name] = groups
+        return optimizers
+
+    def get_parameters(self, group: str) -> Dict[str, List[Dict]]:
+        optimizers = super().get_parameters(group)
+        print(describe(group, optimizers), flush=True)
+        return optimizers

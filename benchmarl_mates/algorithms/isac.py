@@ -20,35 +20,25 @@ there after the loss is built, for every model that declares a solo network
 Only trainable tensors reach the optimizers. SAC's entropy temperature trains in every
 variant, except where the actor has nothing to train (Solo, random policy: ``common.py``).
 
-``algorithm.critic_warmup_frames=N`` (default 0): the batches collected in the first N
-multi-agent frames train the Q side only (Q adapters and heads); the actor and SAC's
-temperature are held, their losses dropped before BenchMARL's optimizer loop, so the
-actor does not climb Q-networks that have not yet seen multi-agent transitions.
+The critic warm-up (``algorithm.critic_warmup_frames``) is ``algorithms/warmup.py``'s.
 """
 from __future__ import annotations
 
 from typing import Dict, Tuple
 
 import torch
-from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule
 from torchrl.objectives import LossModule
 
 from benchmarl_mates.models.roles import role_models, SoloBackedConfig
-from benchmarl_mates.option_checks import check_option
 
 
 class SoloQSlots:
     """Behaviour of MATES' ISAC: SAC's Q-slots hold the solo Q-networks, each behind its own
-    adapter; ``critic_warmup_frames`` (a field of its config, default 0)."""
+    adapter."""
 
-    #: the fields this behaviour adds to the algorithm's config: (name, type, default)
-    config_fields = (("critic_warmup_frames", int, 0),)
-
-    def __init__(self, critic_warmup_frames: int, **kwargs):
-        check_option("algorithm.critic_warmup_frames", critic_warmup_frames, "frames")  # before the solo phase
+    def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.critic_warmup_frames = critic_warmup_frames
         critic = self.critic_model_config
         if isinstance(critic, SoloBackedConfig) and critic.q_slot is None:
             critic.q_slot = 0  # the module is built from solo Q-network 0; every slot is filled
@@ -61,12 +51,6 @@ class SoloQSlots:
         # Q-networks with nothing to train keep target == online: no target updater
         trains_q = any(p.requires_grad for p in loss.qvalue_network_params.values(True, True))
         return loss, use_target and trains_q
-
-    def process_loss_vals(self, group: str, loss_vals: TensorDictBase) -> TensorDictBase:
-        loss_vals = super().process_loss_vals(group, loss_vals)
-        if self.experiment.total_frames <= self.critic_warmup_frames:
-            return loss_vals.exclude(self.facts.actor_loss, "loss_alpha")
-        return loss_vals
 
     @torch.no_grad()
     def _fill_q_slots(self, group: str, loss: LossModule) -> None:
@@ -90,4 +74,4 @@ class SoloQSlots:
             target[key].copy_(param)
 
     def solo_checks(self) -> Dict:
-        return {"q_networks": self.num_qvalue_nets}
+        return {**super().solo_checks(), "q_networks": self.num_qvalue_nets}

@@ -44,7 +44,8 @@ from torchrl.objectives import LossModule
 
 from benchmarl.algorithms.common import Algorithm
 
-from benchmarl_mates.algorithms.common import model_lr, trainable_param_groups
+from benchmarl_mates.algorithms.common import model_lr
+from benchmarl_mates.algorithms.learning_rates import param_group, Rate
 from benchmarl_mates.algorithms.variants import MatesIppo, MatesIppoConfig, MatesIsac, MatesIsacConfig
 from benchmarl_mates.accounting import report_parameters
 from benchmarl_mates.checkpoints import copy_tensors, network_state
@@ -216,7 +217,8 @@ class R2bc:
         report_parameters(group, loss)
         expert = sum(p.numel() for p in self.expert_policy(group).parameters())
         print(f"[benchmarl-mates] {group}: R2BC expert (frozen): {expert:,} from {self.expert_checkpoint}", flush=True)
-        return trainable_param_groups({"loss_bc": loss.actor.parameters()}, {"loss_bc": model_lr(self.model_config)})
+        rate = Rate("model.lr", model_lr(self.model_config))
+        return {"loss_bc": [param_group(loss.actor.parameters(), rate, self.experiment_config.lr)]}
 
     def _get_policy_for_collection(self, policy_for_loss: TensorDictModule, group: str, continuous: bool) -> TensorDictModule:
         return RoundRobinPolicy(policy_for_loss, self.expert_policy(group), group, len(self.group_map[group]))

@@ -17,7 +17,8 @@ from torch import nn
 
 from benchmarl.models.common import Model
 
-from benchmarl_mates.algorithms.common import model_lr, trainable_param_groups
+from benchmarl_mates.algorithms.common import model_lr
+from benchmarl_mates.algorithms.learning_rates import param_group, Rate
 
 
 def outer_model(module: nn.Module) -> Model:
@@ -64,7 +65,8 @@ class SharedModules:
         self._shared_groups.add(group)
         actor_loss = self.facts.actor_loss
         together = {id(p): p for groups in parameters.values() for g in groups for p in g["params"]}
-        return trainable_param_groups({actor_loss: together.values()}, {actor_loss: model_lr(self.model_config)})
+        rate = Rate("model.lr", model_lr(self.model_config))
+        return {actor_loss: [param_group(together.values(), rate, self.experiment_config.lr)]}
 
     def process_loss_vals(self, group: str, loss_vals: TensorDictBase) -> TensorDictBase:
         loss_vals = super().process_loss_vals(group, loss_vals)

@@ -17,8 +17,15 @@ What each family means for MATES:
   own, trained from scratch, since no solo critic ever read the team's input. Their solo
   phase is the independent algorithm's (one agent's centralised critic reads that agent).
 - IQL, VDN, QMIX (discrete actions): the policy is the Q-network, the frozen solo
-  Q-network behind an adapter; MATES also trains its last layer. VDN's and QMIX's mixers
-  train from scratch; their solo phase is IQL's (one agent's value has nothing to mix).
+  Q-network behind an adapter, and MATES trains the adapter alone: the Q-network's last
+  layer is the single-agent policy's own, which MATES never trains (``model.train_head=true``
+  trains it: partial fine-tuning, said so at set-up). So MATES-NH is MATES there and is
+  refused. QMIX's mixer trains from scratch (at ``algorithm.mixer_lr``); the solo phase is
+  IQL's (one agent's value has nothing to mix).
+
+Learning rates: every trainable group under its own setting (``learning_rates.py``);
+the critic warm-up (``warmup.py``) where a competent actor meets a critic that does not
+know the team yet: ISAC's solo Q-networks, the centralised critics of MAPPO, MASAC, MADDPG.
 """
 from __future__ import annotations
 
@@ -57,7 +64,9 @@ from benchmarl_mates.algorithms.common import (
     SOLO_CRITIC,
 )
 from benchmarl_mates.algorithms.isac import SoloQSlots
+from benchmarl_mates.algorithms.learning_rates import MixerRate, TemperatureRate
 from benchmarl_mates.algorithms.shared import SharedModules
+from benchmarl_mates.algorithms.warmup import CriticWarmup
 
 
 @dataclass(frozen=True)
@@ -79,14 +88,17 @@ Q_POLICY = dict(actor_loss="loss", critic_loss=None, critic=NO_CRITIC)
 #: BenchMARL's algorithm name -> its MATES entry
 ENTRIES: Dict[str, Entry] = {
     "ippo": Entry(Ippo, IppoConfig, LossFacts(**PPO, critic=SOLO_CRITIC, solo="ippo"), (SharedModules,)),
-    "mappo": Entry(Mappo, MappoConfig, LossFacts(**PPO, critic=CENTRALISED_CRITIC, solo="ippo")),
-    "isac": Entry(Isac, IsacConfig, LossFacts(**SAC, critic=SOLO_CRITIC, solo="isac"), (SoloQSlots,)),
-    "masac": Entry(Masac, MasacConfig, LossFacts(**SAC, critic=CENTRALISED_CRITIC, solo="isac")),
+    "mappo": Entry(Mappo, MappoConfig, LossFacts(**PPO, critic=CENTRALISED_CRITIC, solo="ippo"), (CriticWarmup,)),
+    "isac": Entry(Isac, IsacConfig, LossFacts(**SAC, critic=SOLO_CRITIC, solo="isac"),
+                  (SoloQSlots, CriticWarmup, TemperatureRate)),
+    "masac": Entry(Masac, MasacConfig, LossFacts(**SAC, critic=CENTRALISED_CRITIC, solo="isac"),
+                   (CriticWarmup, TemperatureRate)),
     "iddpg": Entry(Iddpg, IddpgConfig, LossFacts(**DDPG, critic=SOLO_CRITIC, solo="iddpg")),
-    "maddpg": Entry(Maddpg, MaddpgConfig, LossFacts(**DDPG, critic=CENTRALISED_CRITIC, solo="iddpg")),
+    "maddpg": Entry(Maddpg, MaddpgConfig, LossFacts(**DDPG, critic=CENTRALISED_CRITIC, solo="iddpg"), (CriticWarmup,)),
     "iql": Entry(Iql, IqlConfig, LossFacts(**Q_POLICY, solo="iql", policy_params="value_network_params")),
     "vdn": Entry(Vdn, VdnConfig, LossFacts(**Q_POLICY, solo="iql", policy_params="local_value_network_params")),
-    "qmix": Entry(Qmix, QmixConfig, LossFacts(**Q_POLICY, solo="iql", policy_params="local_value_network_params")),
+    "qmix": Entry(Qmix, QmixConfig, LossFacts(**Q_POLICY, solo="iql", policy_params="local_value_network_params"),
+                  (MixerRate,)),
 }
 
 

@@ -18,7 +18,7 @@ Trainable and total counts are printed at set-up like every method's.
 from __future__ import annotations
 
 from dataclasses import dataclass, MISSING
-from typing import Dict, List, Sequence, Type
+from typing import Dict, List, Optional, Sequence, Type
 
 import torch
 from tensordict import TensorDictBase
@@ -30,6 +30,7 @@ from benchmarl.models.common import Model
 from benchmarl_mates.models.adapter import ConvObservationAdapter
 from benchmarl_mates.models.package_config import PackageModelConfig
 from benchmarl_mates.models.roles import ADAPTER, HEAD, RoleModel
+from benchmarl_mates.option_checks import check_option
 
 
 def _is_image(input_spec, in_keys) -> bool:
@@ -50,6 +51,7 @@ class AdapterOnly(RoleModel, Model):
         adapter_num_cells: Sequence[int],
         adapter_activation_class: Type[nn.Module],
         adapter_channels: int,
+        lr: Optional[float] = None,  # the optimizer's, read by MATES' algorithms from the config
         **kwargs,
     ):
         super().__init__(**kwargs)
@@ -116,6 +118,11 @@ class AdapterOnlyConfig(PackageModelConfig):
     adapter_num_cells: Sequence[int] = MISSING
     adapter_activation_class: Type[nn.Module] = MISSING
     adapter_channels: int = MISSING
+    #: learning rate of the network (read by MATES' algorithms); ``None``: ``experiment.lr``
+    lr: Optional[float] = MISSING
+
+    def __post_init__(self):
+        check_option("model.lr", self.lr, "positive", optional=True)
 
     @staticmethod
     def associated_class():

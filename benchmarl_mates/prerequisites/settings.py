@@ -15,7 +15,15 @@ from typing import Any, Dict, List, Optional, Sequence
 import numpy as np
 import torch
 
-from benchmarl_mates.checkpoints import agents_held, CheckpointError, critic_kind, load_checkpoint, network_state
+from benchmarl_mates.checkpoints import (
+    agents_held,
+    CheckpointError,
+    critic_kind,
+    FAMILY_NAMES,
+    load_checkpoint,
+    loss_family,
+    network_state,
+)
 from benchmarl_mates.option_checks import check_options
 from benchmarl_mates.prerequisites.cache import cache_setting, default_cache_dir
 from benchmarl_mates.prerequisites.run import find_record, PrerequisiteRun
@@ -168,6 +176,7 @@ def check_prerequisite_checkpoint(
     kind: str = "solo",
     team_key: Optional[str] = None,
     q_networks: Optional[int] = None,
+    family: Optional[str] = None,
     fix: Optional[str] = None,
 ) -> None:
     """Refuses a prerequisite checkpoint that was not trained for this run, before any model
@@ -182,8 +191,10 @@ def check_prerequisite_checkpoint(
     ``team_key`` (an expert's): that task config field may differ. A parameter-shared expert
     labels the agents of any team the same way (the team-size evaluation of an R2BC run
     rebuilds it at other sizes). ``q_networks`` (ISAC's): the critic must be that many
-    stacked Q-networks, one per slot of SAC's loss. ``fix``: what each refusal asks for
-    (default: speaks of ``<kind>.checkpoint``).
+    stacked Q-networks, one per slot of SAC's loss. ``family`` (a key of
+    ``checkpoints.FAMILY_NAMES``): the loss family the checkpoint's own contents must show,
+    whatever its record says (a discrete PPO actor has the shapes of a Q-network).
+    ``fix``: what each refusal asks for (default: speaks of ``<kind>.checkpoint``).
     """
     fix = fix or (f"Leave {kind}.checkpoint unset to train (or reuse) the matching {kind} run, or pass "
                   f"a checkpoint of {TRAINED_ON[kind]} and algorithm.")
@@ -196,6 +207,7 @@ def check_prerequisite_checkpoint(
                     f"{checkpoint} holds the experience of {held} agents in group '{group}' "
                     f"(its replay buffer), but {'a solo policy is trained alone' if kind == 'solo' else f'this team has {agents}'}. {fix}"
                 )
+        _check_family(checkpoint, groups, family, kind, fix)
         _check_q_networks(checkpoint, groups, q_networks, kind, fix)
         return
     held = record.get("key", {}).get("kind")
@@ -223,7 +235,21 @@ def check_prerequisite_checkpoint(
                 f"The {kind} checkpoint {checkpoint} was trained on {name}s of per-agent shape "
                 f"{record[name]}, this run has {shapes}. {fix}"
             )
+    _check_family(checkpoint, groups, family, kind, fix)
     _check_q_networks(checkpoint, groups, q_networks, kind, fix)
+
+
+def _check_family(checkpoint: str, groups: Sequence[str], family: Optional[str], kind: str, fix: str) -> None:
+    """Refuses a checkpoint whose loss is not of ``family`` (``None``: no check), by what it
+    holds, ending with ``fix``."""
+    for group in groups if family is not None else []:
+        found = loss_family(checkpoint, group)
+        if found != family:
+            raise CheckpointError(
+                f"The {kind} checkpoint {checkpoint} was written by a {FAMILY_NAMES[found]} loss, and this "
+                f"run's algorithm reads a {FAMILY_NAMES[family]} one: its policy's outputs would be read as "
+                f"something else. {fix}"
+            )
 
 
 def _check_q_networks(checkpoint: str, groups: Sequence[str], n: Optional[int], kind: str, fix: str) -> None:

@@ -60,6 +60,9 @@ class TaskProfile:
             about other agents); ``None``: the task does not say, so no solo view.
         inspection: how the adapter inspection reads the observation (:class:`FeatureView`);
             ``None``: the task cannot be inspected.
+        refused_algorithms: ``{BenchMARL algorithm name: why MATES cannot run under it on
+            this task}``, refused before anything trains (an algorithm whose action space
+            the task lacks is refused for every task).
     """
 
     counterpart: Callable[[Dict[str, Any]], Dict[str, Any]]
@@ -73,6 +76,7 @@ class TaskProfile:
     check_config: Callable[[Dict[str, Any]], None] = field(default=lambda config: None)
     neighbours: Optional[Callable[[Dict[str, Any], Tuple[int, ...]], torch.Tensor]] = None
     inspection: Optional[FeatureView] = None
+    refused_algorithms: Mapping[str, str] = field(default_factory=dict)
 
     def callbacks(self) -> List[Callback]:
         """The experiment callbacks that log the task's metrics at every evaluation."""

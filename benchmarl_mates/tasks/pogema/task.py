@@ -171,6 +171,14 @@ LIFELONG_PROFILE = TaskProfile(
     check_config=check_lifelong,
     neighbours=lifelong_neighbours,
     inspection=FeatureView(lifelong_groups, lifelong_distance),
+    refused_algorithms={
+        name: f"{name}'s centralised critic is BenchMARL's MLP, trained from scratch, which reads flat "
+              "observations, and POGEMA's are images (channels x window x window)"
+        for name in ("mappo", "masac")
+    } | {
+        "isac": "the POGEMA solo network is the Follower ResNet, an actor and a state-value head on one "
+                "encoder, and SAC's critic is Q-networks of (observation, action), which no solo run here trains",
+    },
 )
 
 

@@ -1,0 +1,36 @@
+"""The critic warm-up (:class:`CriticWarmup`): for the first ``algorithm.critic_warmup_frames``
+multi-agent frames only the critic side trains.
+
+Where the actor starts as a competent frozen solo policy but the critic does not know the
+multi-agent task (ISAC's solo Q-networks have never seen a team; MAPPO's, MASAC's and
+MADDPG's centralised critics start at random), the first updates would push the adapter
+along a critic that knows nothing. With ``critic_warmup_frames=N`` (default 0: off) the
+batches collected in the first N frames drop the actor's loss (and SAC's temperature's)
+before BenchMARL's optimizer loop, so the actor and its adapter stay as they are while the
+critic (its adapters and head, or the centralised critic) learns the team's values.
+"""
+from __future__ import annotations
+
+from tensordict import TensorDictBase
+
+from benchmarl_mates.option_checks import check_option
+
+#: SAC's temperature loss, held with the actor (it follows the actor's entropy)
+TEMPERATURE_LOSS = "loss_alpha"
+
+
+class CriticWarmup:
+    """Behaviour: ``critic_warmup_frames`` (a field of the algorithm's config, default 0)."""
+
+    config_fields = (("critic_warmup_frames", int, 0),)
+
+    def __init__(self, critic_warmup_frames: int, **kwargs):
+        check_option("algorithm.critic_warmup_frames", critic_warmup_frames, "frames")  # before the solo phase
+        super().__init__(**kwargs)
+        self.critic_warmup_frames = critic_warmup_frames
+
+    def process_loss_vals(self, group: str, loss_vals: TensorDictBase) -> TensorDictBase:
+        loss_vals = super().process_loss_vals(group, loss_vals)
+        if self.experiment.total_frames <= self.critic_warmup_frames:
+            return loss_vals.exclude(self.facts.actor_loss, TEMPERATURE_LOSS)
+        return loss_vals
