@@ -79,13 +79,8 @@ def load_checkpoint(checkpoint: str | Path, fix: str = UNNAMED_FIX) -> dict:
         ) from None
 
 
-def network_state(
-    checkpoint: str | Path, group: str, network: str, slot: Optional[int] = None
-) -> Dict[str, torch.Tensor]:
-    """``{name inside the network: tensor}`` of ``network`` ("actor" or "critic").
-
-    ``slot`` picks one Q-network of a loss that stacks several on a leading dim.
-    """
+def _loss_state(checkpoint: str | Path, group: str) -> Dict[str, torch.Tensor]:
+    """The checkpoint's ``loss_<group>`` state dict; refuses a file that has none."""
     state = load_checkpoint(checkpoint)
     losses = sorted(k for k in state if isinstance(k, str) and k.startswith("loss_"))
     if not losses:
@@ -98,7 +93,17 @@ def network_state(
             f"{[k[len('loss_'):] for k in losses]}): the experiment must use the same group "
             "name as this task."
         )
-    loss_state = state[f"loss_{group}"]
+    return state[f"loss_{group}"]
+
+
+def network_state(
+    checkpoint: str | Path, group: str, network: str, slot: Optional[int] = None
+) -> Dict[str, torch.Tensor]:
+    """``{name inside the network: tensor}`` of ``network`` ("actor" or "critic").
+
+    ``slot`` picks one Q-network of a loss that stacks several on a leading dim.
+    """
+    loss_state = _loss_state(checkpoint, group)
     for prefix in NETWORK_PREFIXES[network]:
         tensors = {
             key[len(prefix):]: value
@@ -132,7 +137,7 @@ def loss_family(checkpoint: str | Path, group: str) -> str:
     the networks it holds: PPO's ``critic_network``, SAC's ``qvalue_network`` and
     ``log_alpha``, DDPG's ``actor_network`` beside a ``value_network``, Q-learning's
     ``value_network`` (IQL) or ``local_value_network`` (VDN, QMIX) alone."""
-    keys = [k for k in load_checkpoint(checkpoint).get(f"loss_{group}", {}) if isinstance(k, str)]
+    keys = [k for k in _loss_state(checkpoint, group) if isinstance(k, str)]
 
     def holds(prefix: str) -> bool:
         return any(k.startswith(prefix) for k in keys)

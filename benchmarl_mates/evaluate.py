@@ -50,9 +50,19 @@ from benchmarl_mates.metrics import held_out_metrics
 from benchmarl_mates.tasks.registry import profile_of
 
 #: overrides an evaluation replaces: team size, folders, loggers, prerequisite checkpoints
-_REPLACED = re.compile(r"^\+?(task\.(n_agents|num_agents)|experiment\.(save_folder|loggers|create_json|"
-                       r"sampling_device|train_device|buffer_device)|solo\.checkpoint|expert\.checkpoint|"
-                       r"hydra\..*|reproduce\..*)=")
+_REPLACED = re.compile(r"^\+?(task\.(n_agents|num_agents)|experiment\.(save_folder|loggers|create_json)|"
+                       r"solo\.checkpoint|expert\.checkpoint|hydra\..*|reproduce\..*)=")
+#: the run's device overrides: kept (a run is rebuilt on its own devices) unless --device replaces them
+_DEVICES = re.compile(r"^\+*experiment\.(sampling|train|buffer)_device=")
+
+
+def on_device(overrides: List[str], device: Optional[str]) -> List[str]:
+    """The run's ``overrides`` rebuilt on its own devices (``device=None``), or with the
+    sampling, training and buffer devices all ``device``."""
+    if device is None:
+        return list(overrides)
+    return [o for o in overrides if not _DEVICES.match(o)] + [
+        f"experiment.{d}_device={device}" for d in ("sampling", "train", "buffer")]
 
 
 #: seconds a team size may take to be placed (its environment built and reset) before it is refused
@@ -210,13 +220,13 @@ def evaluate_team_sizes(
             raise ValueError(f"team size {size}: every team needs at least one agent (--n-agents 1 or more).")
         check_placement(overrides, size, profile.team_key, config_name)
     scratch = tempfile.mkdtemp(prefix="mates_team_eval_")
-    devices = [f"experiment.{d}_device={device}" for d in ("sampling", "train", "buffer")] if device else []
+    overrides = on_device(overrides, device)
     results = {}
     output = {"task": task, "headline": profile.headline, "metrics": results}
     for size in tqdm(sizes, desc="team sizes"):
         experiment = experiment_from_overrides(
             [*overrides, f"task.{profile.team_key}={size}", f"experiment.save_folder={scratch}",
-             "experiment.loggers=[]", "experiment.create_json=false", *devices],
+             "experiment.loggers=[]", "experiment.create_json=false"],
             config_name,
         )
         if checkpoint is not None:

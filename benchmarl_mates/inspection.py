@@ -36,7 +36,7 @@ from benchmarl.experiment import Experiment
 
 from benchmarl_mates.compose import experiment_from_overrides
 from benchmarl_mates import arguments
-from benchmarl_mates.evaluate import latest_checkpoint, load_policy, run_overrides, training_team_size
+from benchmarl_mates.evaluate import latest_checkpoint, load_policy, on_device, run_overrides, training_team_size
 from benchmarl_mates.intervals import mean_ci95
 from benchmarl_mates.models.mates import Mates
 from benchmarl_mates.models.roles import role_models
@@ -49,9 +49,11 @@ N_BINS = 6
 NONE_IN_VIEW = "none in view"
 
 
-def rebuild(checkpoint: Path, n_agents: Optional[int] = None) -> Experiment:
-    """The experiment of ``checkpoint``'s run with that policy loaded (nothing trains)."""
+def rebuild(checkpoint: Path, n_agents: Optional[int] = None, device: Optional[str] = None) -> Experiment:
+    """The experiment of ``checkpoint``'s run with that policy loaded (nothing trains), on the
+    run's own devices or on ``device``."""
     overrides, config_name = run_overrides(checkpoint.parent.parent)
+    overrides = on_device(overrides, device)
     task = next(o.split("=", 1)[1] for o in overrides if o.startswith("task="))
     team_key = profile_of(task).team_key
     # the evaluator's overrides leave the team size out (it sets its own): the training one here
@@ -225,6 +227,7 @@ def main(argv: Optional[Sequence[str]] = None) -> None:
     parser.add_argument("--seed", type=arguments.seed, default=1000, help="held-out seed in [0, 2**32) (training uses others)")
     parser.add_argument("--n-agents", type=arguments.at_least_one, help="team size (default: the training team's)")
     parser.add_argument("--out", type=arguments.output_folder, help="default: <experiment folder>/inspection")
+    parser.add_argument("--device", type=arguments.device, help="sampling/train device this machine has (default: the run's)")
     args = parser.parse_args(argv)
     if not args.source.expanduser().exists():
         parser.error(f"argument source: {args.source} does not exist: give a MATES run's experiment folder or checkpoint")
@@ -233,7 +236,7 @@ def main(argv: Optional[Sequence[str]] = None) -> None:
     except (FileNotFoundError, ValueError) as error:
         parser.error(f"argument source: {error}")
     print(f"inspecting {checkpoint}", flush=True)
-    experiment = rebuild(checkpoint, args.n_agents)
+    experiment = rebuild(checkpoint, args.n_agents, args.device)
     if profile_of(task_name(experiment.task)).inspection is None:
         parser.error(f"{task_name(experiment.task)}'s profile has no inspection (TaskProfile.inspection): nothing to read N_i by")
     actor_adapter(experiment)  # refuses a run without one before anything is rolled out

@@ -83,3 +83,6 @@ def test_the_gpu_cell_script_runs_at_ci_scale_on_the_cpu(tmp_path):
     lines = [line for line in result.stdout.splitlines() if ": done, train " in line]
     assert len(lines) == 2 and all("experiment.train_device=cpu" in line for line in lines), result.stdout
     assert any("model=mates," in line for line in lines) and any("model=layers/mlp," in line for line in lines)
+    # the mixed case's runs (POGEMA sampled on the CPU), here trained on the CPU too: one run, timed
+    (mixed,) = [line for line in result.stdout.splitlines() if "sampled on cpu, trained on cpu: median iteration" in line]
+    assert "over 3" in mixed, mixed

@@ -215,15 +215,17 @@ class PegMarl:
             shaping = -self.settings.eta * d_bar * torch.log1p(-d.clamp(max=1 - 1e-6))
         native = batch["next", group, "reward"]
         batch.set(("next", group, "reward"), native + shaping)
-        logs.update({"shaping": shaping.mean().item(), "native_reward": native.mean().item()})
+        logs.update({"shaping": shaping.mean(), "native_reward": native.mean()})
+        values = torch.stack([v.detach().float().reshape(()) for v in logs.values()]).tolist()  # one host sync
         self.experiment.logger.log(
-            {f"train/{group}/pegmarl/{k}": v for k, v in logs.items()},
+            {f"train/{group}/pegmarl/{k}": v for k, v in zip(logs, values)},
             step=self.experiment.n_iters_performed,
         )
         return super().process_batch(group, batch)
 
-    def _train_discriminators(self, agent, expert) -> Dict[str, float]:
-        logs: Dict[str, float] = {}
+    def _train_discriminators(self, agent, expert) -> Dict[str, torch.Tensor]:
+        """Trains both discriminators; their losses' means over the updates, on the device."""
+        logs: Dict[str, torch.Tensor] = {}
         settings = self.settings
         for _ in range(settings.updates):
             i = torch.randint(len(agent[0]), (settings.batch_size,), device=self.device)
@@ -235,7 +237,7 @@ class PegMarl:
                 out["loss"].backward()
                 optimizer.step()
                 for key, value in out.items():
-                    logs[f"{name}_{key}"] = logs.get(f"{name}_{key}", 0.0) + value.item() / settings.updates
+                    logs[f"{name}_{key}"] = logs.get(f"{name}_{key}", 0.0) + value.detach() / settings.updates
         return logs
 
 

@@ -37,7 +37,7 @@ from typing import Any, Dict, Iterable, Tuple, Type
 import torch
 from tensordict import TensorDict, TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictModuleBase
-from torchrl.data import LazyTensorStorage, RandomSampler, ReplayBuffer, TensorDictReplayBuffer
+from torchrl.data import LazyMemmapStorage, LazyTensorStorage, RandomSampler, ReplayBuffer, TensorDictReplayBuffer
 from torchrl.envs import InitTracker, TransformedEnv
 from torchrl.envs.utils import ExplorationType, exploration_type, set_exploration_type
 from torchrl.objectives import LossModule
@@ -207,8 +207,15 @@ class R2bc:
         # the storage is allocated whole at the first write: no larger than the run's labels
         # (one per collected frame)
         labels = min(self.r2bc_settings.dataset_labels, self.experiment_config.get_max_n_frames(self.on_policy))
+        size = max(1, labels // n_agents)
+        # an accumulating dataset, so BenchMARL's rule for replay buffers: experiment.buffer_device
+        # (disk: memory-mapped files in the run's folder), whatever the algorithm's on-policy flag
+        if self.buffer_device == "disk":
+            storage = LazyMemmapStorage(size, device=self.device, scratch_dir=self.experiment.folder_name / f"labels_{group}")
+        else:
+            storage = LazyTensorStorage(size, device=self.buffer_device)
         return TensorDictReplayBuffer(
-            storage=LazyTensorStorage(max(1, labels // n_agents), device=self.device),
+            storage=storage,
             sampler=RandomSampler(),
             batch_size=self.experiment_config.train_minibatch_size(self.on_policy),
         )
@@ -232,7 +239,7 @@ class R2bc:
         counts = mask.reshape(-1, mask.shape[-1]).sum(0).float()
         self.expert_counts[group] = self.expert_counts.get(group, 0) + counts
         share = self.expert_counts[group] / self.expert_counts[group].sum()
-        logs = {f"expert_share_agent_{i}": value.item() for i, value in enumerate(share)}
+        logs = {f"expert_share_agent_{i}": value for i, value in enumerate(share.tolist())}  # one host sync
         with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
             learner = self.get_policy_for_loss(group)
             guess = learner(batch.select(*learner.in_keys).clone())[group, "action"]

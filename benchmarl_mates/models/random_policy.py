@@ -50,15 +50,17 @@ class RandomPolicy(RoleModel, Model):
 
     def _forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         key = self.in_keys[0]
-        batch = tensordict.get(key).shape[: tensordict.get(key).dim() - len(self.input_spec[key].shape)]
+        observation = tensordict.get(key)
+        device = observation.device  # the input's (a collector may run the policy elsewhere than training)
+        batch = observation.shape[: observation.dim() - len(self.input_spec[key].shape)]
         shape = (*batch, *self.output_leaf_spec.shape)
         action = self.action_spec[self.agent_group, "action"]
         if action.domain == "discrete":
-            uniform = torch.rand(shape, device=self.device).clamp_min(1e-20)
+            uniform = torch.rand(shape, device=device).clamp_min(1e-20)
             out = -torch.log(-torch.log(uniform))  # Gumbel(0, 1)
         else:
             n = action.shape[-1]  # loc and scale (2n), or a deterministic actor's n
-            u = (torch.rand((*shape[:-1], n), device=self.device) * 2 - 1) * _EDGE
+            u = (torch.rand((*shape[:-1], n), device=device) * 2 - 1) * _EDGE
             out = torch.atanh(u)
             if shape[-1] == 2 * n:
                 out = torch.cat([out, torch.full_like(u, _SMALLEST_SCALE)], dim=-1)

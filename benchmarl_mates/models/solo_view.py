@@ -19,13 +19,15 @@ from torch import nn
 
 
 class SoloView(nn.Module):
-    """``where(neighbours, fill, x)``; ``neighbours`` and ``fill`` are plain tensors of the
-    input's per-agent shape (not parameters, not state: the task gives them anew)."""
+    """``where(neighbours, fill, x)``; ``neighbours`` and ``fill`` are tensors of the input's
+    per-agent shape: buffers, so that they move with the module (TorchRL's collector moves
+    parameters and buffers to the sampling device), not persistent (not parameters, not
+    state: the task gives them anew, and checkpoints stay as they were)."""
 
     def __init__(self, neighbours: torch.Tensor, fill: torch.Tensor):
         super().__init__()
-        self.neighbours = neighbours.bool()
-        self.fill = fill.float()
+        self.register_buffer("neighbours", neighbours.bool(), persistent=False)
+        self.register_buffer("fill", fill.float(), persistent=False)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return torch.where(self.neighbours, self.fill.to(x.dtype), x)

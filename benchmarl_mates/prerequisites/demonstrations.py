@@ -104,7 +104,7 @@ class Demonstrations:
             )()
             mode = ExplorationType.DETERMINISTIC if self.deterministic else ExplorationType.RANDOM
             with set_exploration_type(mode):
-                rollout = env.rollout(steps, expert.policy, break_when_any_done=False)
+                rollout = env.rollout(steps, expert.policy, break_when_any_done=False, auto_cast_to_device=True)
             env.close()
         if rollout[group, "observation"].shape[2] != 1:
             raise ValueError(f"the single-agent counterpart of {solo.task_name} has several agents")

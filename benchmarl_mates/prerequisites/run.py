@@ -38,6 +38,11 @@ _NOT_IN_KEY = {
     "evaluation_deterministic_actions", "evaluation_static",
 }
 MANIFEST = "run.json"
+#: where the run computes, which decides nothing of what it learns but float rounding: one
+#: entry serves every device (its checkpoint loads anywhere, map_location="cpu"); the key
+#: writes them as "cpu", so that entries made before this rule keep their keys, and the
+#: record (run.json's "devices") says where the entry was really trained
+DEVICE_FIELDS = ("sampling_device", "train_device", "buffer_device")
 
 
 def algorithm_name(config: AlgorithmConfig) -> str:
@@ -137,7 +142,7 @@ class PrerequisiteRun:
 
     def key_fields(self) -> Dict[str, Any]:
         experiment = {
-            k: v
+            k: "cpu" if k in DEVICE_FIELDS else v
             for k, v in dataclasses.asdict(self.experiment_config).items()
             if k not in _NOT_IN_KEY
         }
@@ -275,6 +280,7 @@ class PrerequisiteRun:
                 "observation": spec_shapes(experiment.observation_spec),
                 "action": spec_shapes(experiment.action_spec),
                 "frames": experiment.total_frames,
+                "devices": {d: str(getattr(self.experiment_config, d)) for d in DEVICE_FIELDS},
                 **({"selected": selection.selected} if selection is not None else {}),
                 "package_version": version("benchmarl-mates"),
             }

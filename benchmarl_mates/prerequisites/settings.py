@@ -34,7 +34,8 @@ from benchmarl_mates.prerequisites.selection import check_selection
 def preserved_random_state():
     """Restores Python's, NumPy's and torch's random state on exit."""
     states = random.getstate(), np.random.get_state(), torch.random.get_rng_state()
-    cuda = torch.cuda.get_rng_state_all() if torch.cuda.is_available() else None
+    # a CPU-configured run on a GPU machine starts no CUDA context for this
+    cuda = torch.cuda.get_rng_state_all() if torch.cuda.is_available() and torch.cuda.is_initialized() else None
     try:
         yield
     finally:

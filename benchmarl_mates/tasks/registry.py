@@ -64,7 +64,8 @@ def check_algorithm_task(algorithm: str, name: str) -> None:
     if algorithm not in algorithm_config_registry or name not in task_config_registry:
         return
     task = task_config_registry[name]
-    task = task.get_task() if hasattr(task, "get_task") else task  # BenchMARL's Task enum -> its TaskClass
+    # BenchMARL's Task enum -> its TaskClass (what it supports is the class's, not the config's)
+    task = task.get_task(config={}) if hasattr(task, "get_task") else task
     profile = PROFILES.get(name)
     refused = dict(profile.refused_algorithms) if profile is not None else {}
 
