@@ -572,3 +572,90 @@ def test_the_reproduce_scripts_check_their_out_folder(tmp_path, out, message):
     script = Path(__file__).parents[1] / "reproduce" / "fig2.sh"
     done = subprocess.run(["bash", str(script), "--out", str(tmp_path / out)], capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and message.format(out=tmp_path / out) in done.stderr
+
+
+# A reproduce job's record is the truth about the run: one job per run folder, settings
+# compared on a rerun, damaged records refused and damaged checkpoints set aside.
+
+def _job(tmp_path, *overrides):
+    import os
+    import subprocess
+    import sys
+
+    return subprocess.run(
+        [sys.executable, "-m", "benchmarl_mates.reproduce.job", "scale=ci", "algorithm=ippo", "task=vmas/navigation",
+         f"reproduce.out={tmp_path / 'out'}", *overrides],
+        cwd=tmp_path, capture_output=True, text=True, timeout=900, env=dict(os.environ),
+    )
+
+
+def _run_folder(tmp_path, model):
+    return tmp_path / "out" / "runs" / "ci" / f"algorithm=ippo,model={model},task=vmas/navigation"
+
+
+def test_a_run_folder_is_held_by_one_job_at_a_time(tmp_path):
+    import fcntl
+
+    folder = _run_folder(tmp_path, "solo")
+    folder.mkdir(parents=True)
+    with open(folder / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        lock.write("pid 12345 on elsewhere since today")
+        lock.flush()
+        second = _job(tmp_path, "model=solo", "reproduce.figure=fig3")
+    assert second.returncode == 1
+    assert f"{folder} is being run by pid 12345 on elsewhere since today: this job stops" in second.stdout
+    assert not (folder / "status.json").exists()  # it touched nothing
+    # a lock whose job died is no lock: the next job runs
+    assert _job(tmp_path, "model=solo", "reproduce.figure=fig3", "reproduce.team_sizes=[2]").returncode == 0
+
+
+def test_a_finished_evaluation_rerun_with_other_sizes_is_done_again_not_skipped(tmp_path):
+    import json
+
+    folder = _run_folder(tmp_path, "solo")
+    assert _job(tmp_path, "model=solo", "reproduce.figure=fig3", "reproduce.team_sizes=[2]").returncode == 0
+    again = _job(tmp_path, "model=solo", "reproduce.figure=fig3", "reproduce.team_sizes=[2,4]", "reproduce.episodes=3")
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert ("team_sizes was done with other settings (sizes: [2] there, [2, 4] now, episodes: 2 there, 3 now): "
+            "done again") in again.stdout
+    results = json.loads((folder / "team_sizes.json").read_text())["metrics"]
+    assert sorted(results) == ["2", "4"] and results["4"]["completion"]["n"] == 3
+    status = json.loads((folder / "status.json").read_text())
+    assert status["team_sizes_settings"] == {"sizes": [2, 4], "episodes": 3, "seed": 1000}
+    same = _job(tmp_path, "model=solo", "reproduce.figure=fig3", "reproduce.team_sizes=[2,4]", "reproduce.episodes=3")
+    assert "team_sizes done before, skipped" in same.stdout
+
+
+def test_a_run_record_cut_short_is_refused_not_overwritten(tmp_path):
+    folder = _run_folder(tmp_path, "solo")
+    folder.mkdir(parents=True)
+    (folder / "status.json").write_text('{"state": "done", "train_done": tr')
+    result = _job(tmp_path, "model=solo", "reproduce.figure=fig3")
+    assert result.returncode == 1
+    assert f"{folder / 'status.json'} cannot be read (JSONDecodeError" in result.stdout
+    assert "Restore it, or delete it" in result.stdout
+    assert (folder / "status.json").read_text() == '{"state": "done", "train_done": tr'
+
+
+def test_a_damaged_resume_checkpoint_is_set_aside_and_costs_add_over_attempts(tmp_path):
+    import json
+
+    folder = _run_folder(tmp_path, "layers/mlp")
+    first = _job(tmp_path, "model=layers/mlp", "reproduce.checkpoint_frames=600")
+    assert first.returncode == 0, first.stderr[-2000:]
+    (checkpoint,) = folder.rglob("checkpoint_*.pt")
+    # as a kill mid-run leaves it: the record says running, with a killed attempt's cost, and
+    # the checkpoint is cut short
+    status = json.loads((folder / "status.json").read_text())
+    status.update(state="running train", train_done=False, train_attempt={"wall_s": 100.0, "cpu_s": 50.0})
+    (folder / "status.json").write_text(json.dumps(status))
+    checkpoint.write_bytes(checkpoint.read_bytes()[:1000])
+    again = _job(tmp_path, "model=layers/mlp", "reproduce.checkpoint_frames=600")
+    assert again.returncode == 0, again.stderr[-2000:]
+    aside = folder / f"{checkpoint.name}.damaged"
+    assert "is not a readable checkpoint" in again.stdout and f"set aside as {aside}; the run starts again" in again.stdout
+    assert aside.is_file()
+    status = json.loads((folder / "status.json").read_text())
+    assert status["train_done"] and status["train_attempts"] == 2 and status["train_wall_s"] > 100
+    assert status["damaged_checkpoints"] == [str(aside)]

@@ -12,26 +12,37 @@ exactly as ``benchmarl.run`` at the chosen ``scale=ci|mini|paper``, then
 2. for ``reproduce.figure=fig3|fig4``: evaluates the final policy at each team size
    (``team_sizes.json``, ``benchmarl_mates.evaluate``), unless done.
 
-``status.json`` holds the state (running, done, failed with the error), host, pid and the
-wall and CPU time (this process, all its threads) of each step; ``python -m
-benchmarl_mates.reproduce.progress`` reads it. A failed run is recorded and printed, not
-raised, so the other runs of the sweep go on (the launchers stop a sweep at its first
-exception). Torch runs on ``reproduce.threads`` threads.
+``status.json`` holds the state (running, done, failed with the error), host, pid, the
+wall and CPU time (this process, all its threads) of each step summed over every attempt
+(a killed attempt's as of its last checkpoint), and the settings each step was done with;
+``python -m benchmarl_mates.reproduce.progress`` reads it. A record that cannot be read is
+refused with its path, never taken for none. A failed run is recorded and printed, not
+raised, so the other runs of a sweep go on (the launchers stop a sweep at its first
+exception; the sweep scripts check the records after it); a single run that failed exits
+non-zero. A run folder is held by one job at a time (``.lock``, an flock that a killed job
+does not leave behind): a second job on it says who holds it and stops. A team-size
+evaluation done with other settings (``reproduce.team_sizes``, ``reproduce.episodes``) is
+done again with the new ones, saying so. Torch runs on ``reproduce.threads`` threads.
 """
 from __future__ import annotations
 
+import fcntl
 import json
 import os
 import socket
 import time
 import traceback
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Dict, Optional
+from typing import Any, Dict, Iterator, Optional
 
 import hydra
 import torch
 from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
 from omegaconf import DictConfig
+
+from benchmarl.experiment.callback import Callback
 
 from benchmarl.hydra_config import (
     load_algorithm_config_from_hydra,
@@ -41,6 +52,7 @@ from benchmarl.hydra_config import (
 )
 
 from benchmarl_mates.atomic_write import write_text_atomically
+from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
 from benchmarl_mates.evaluate import evaluate_team_sizes, latest_checkpoint, run_overrides, write_results
 from benchmarl_mates.option_checks import check_option
 from benchmarl_mates.reproduce.resume import (
@@ -56,12 +68,30 @@ STATUS_FILE = "status.json"
 TEAM_SIZES_FIGURES = ("fig3", "fig4")
 
 
+LOCK_FILE = ".lock"
+
+
+class StatusError(ValueError):
+    """A run's ``status.json`` that exists but cannot be read; the message names the fix."""
+
+
 def read_status(folder: Path) -> Dict[str, Any]:
-    """The run's ``status.json`` (``{}`` if none or unreadable)."""
-    try:
-        return json.loads((folder / STATUS_FILE).read_text())
-    except (OSError, ValueError):
+    """The run's ``status.json`` (``{}`` if there is none); one that cannot be read raises
+    :class:`StatusError` with its path and the fix."""
+    path = folder / STATUS_FILE
+    if not path.is_file():
         return {}
+    try:
+        status = json.loads(path.read_text())
+        if not isinstance(status, dict):
+            raise ValueError(f"a {type(status).__name__}, not a record")
+        return status
+    except (OSError, ValueError) as error:
+        raise StatusError(
+            f"{path} cannot be read ({type(error).__name__}: {error}): it is the run's record of what it did and "
+            f"cost, so it is not taken for none. Restore it, or delete it (and the run's experiment folder) to "
+            f"run the job again from nothing."
+        ) from None
 
 
 def write_status(folder: Path, **changes: Any) -> Dict[str, Any]:
@@ -71,7 +101,48 @@ def write_status(folder: Path, **changes: Any) -> Dict[str, Any]:
     return status
 
 
-def resumable_experiment(cfg: DictConfig, task: str, restore: Optional[Path]) -> ResumableExperiment:
+class HeldError(RuntimeError):
+    """Another job holds the run folder."""
+
+
+@contextmanager
+def held(folder: Path) -> Iterator[None]:
+    """Holds ``folder`` for this job (an exclusive flock on ``.lock``, released by the
+    system if the job dies); raises ``RuntimeError`` naming the holder if another job has it."""
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / LOCK_FILE, "a+") as lock:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            lock.seek(0)
+            holder = lock.read().strip() or "another job"
+            raise HeldError(f"{folder} is being run by {holder}: this job stops; run it again once that one "
+                            "has ended (finished steps are skipped)") from None
+        lock.seek(0)
+        lock.truncate()
+        lock.write(f"pid {os.getpid()} on {socket.gethostname()} since {time.strftime('%Y-%m-%d %H:%M:%S')}")
+        lock.flush()
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+class AttemptCosts(Callback):
+    """At each checkpoint, the attempt's wall and CPU seconds so far into ``status.json``
+    (``<step>_attempt``), so that a killed attempt's cost is counted when the run resumes."""
+
+    def __init__(self, folder: Path, step_name: str):
+        super().__init__()
+        self.folder, self.step_name = folder, step_name
+        self.start, self.cpu_start = time.perf_counter(), time.process_time()
+
+    def on_state_dict(self, state_dict: Dict[str, Any]) -> None:
+        write_status(self.folder, **{f"{self.step_name}_attempt": {
+            "wall_s": time.perf_counter() - self.start, "cpu_s": time.process_time() - self.cpu_start}})
+
+
+def resumable_experiment(cfg: DictConfig, task: str, restore: Optional[Path], folder: Path) -> ResumableExperiment:
     """The run's experiment, as ``benchmarl.run`` builds it, checkpointing every
     ``reproduce.checkpoint_frames`` frames, restored from ``restore`` if given."""
     every = cfg.reproduce.checkpoint_frames
@@ -87,20 +158,39 @@ def resumable_experiment(cfg: DictConfig, task: str, restore: Optional[Path]) ->
         critic_model_config=load_model_config_from_hydra(cfg.critic_model),
         seed=cfg.seed,
         config=config,
-        callbacks=[*profile_of(task).callbacks(), ResumedState()],
+        callbacks=[*profile_of(task).callbacks(), ResumedState(), AttemptCosts(folder, "train")],
     )
+
+
+def readable_resume_point(folder: Path) -> Optional[Path]:
+    """:func:`resume_point`, with a checkpoint that cannot be read set aside beside the run
+    folder's record (``<name>.damaged``, named) and the run started again, saying so (only
+    the newest checkpoint is kept, so there is none before it)."""
+    restore = resume_point(folder)
+    if restore is None:
+        return None
+    try:
+        load_checkpoint(restore, fix="set aside")
+    except CheckpointError as error:
+        aside = folder / f"{restore.name}.damaged"
+        restore.replace(aside)
+        print(f"[reproduce] {error.args[0].split(': set aside')[0]}: set aside as {aside}; the run starts again "
+              "from nothing (only the newest checkpoint is kept)", flush=True)
+        write_status(folder, damaged_checkpoints=[*read_status(folder).get("damaged_checkpoints", []), str(aside)])
+        return resume_point(folder)  # removes the experiment folder left without a checkpoint
+    return restore
 
 
 def train(cfg: DictConfig, folder: Path) -> Dict[str, Any]:
     """Trains (or, with nothing to train, evaluates once) the run, resuming from its newest
     checkpoint if a killed attempt left one; returns status fields."""
     task = HydraConfig.get().runtime.choices.task
-    restore = resume_point(folder)
+    restore = readable_resume_point(folder)
     if restore is not None:
         print(f"[reproduce] resuming from {restore} ({checkpoint_frames(restore):,} frames)", flush=True)
         resumed = [*read_status(folder).get("resumed_from", []), {"checkpoint": str(restore), "at": time.time()}]
         write_status(folder, resumed_from=resumed)
-    experiment = resumable_experiment(cfg, task, restore)
+    experiment = resumable_experiment(cfg, task, restore, folder)
     trains = any(experiment.optimizers[group] for group in experiment.group_map)
     if trains:
         experiment.run()
@@ -112,33 +202,70 @@ def train(cfg: DictConfig, folder: Path) -> Dict[str, Any]:
             "iterations_s": experiment.total_time}
 
 
-def team_sizes(cfg: DictConfig, folder: Path) -> None:
+def team_size_settings(cfg: DictConfig) -> Dict[str, Any]:
+    """What decides a team-size evaluation's results beside the run: sizes, episodes, seed."""
+    task = HydraConfig.get().runtime.choices.task
+    sizes = [int(s) for s in (cfg.reproduce.team_sizes or profile_of(task).eval_team_sizes)]
+    return {"sizes": sizes, "episodes": int(cfg.reproduce.episodes), "seed": 1000 + int(cfg.seed)}
+
+
+def recorded_team_size_settings(folder: Path, status: Dict[str, Any]) -> Optional[Dict[str, Any]]:
+    """The settings a finished team-size evaluation was done with: its record, or, for one
+    recorded before settings were, what its ``team_sizes.json`` holds."""
+    if "team_sizes_settings" in status:
+        return status["team_sizes_settings"]
+    results = folder / "team_sizes.json"
+    if not results.is_file():
+        return None
+    metrics = json.loads(results.read_text())["metrics"]
+    episodes = {stats["n"] for row in metrics.values() for stats in row.values()}
+    return {"sizes": sorted(int(s) for s in metrics), "episodes": episodes.pop() if len(episodes) == 1 else None,
+            "seed": status.get("team_sizes_seed")}
+
+
+def team_sizes(cfg: DictConfig, folder: Path) -> Dict[str, Any]:
     """The final policy at each team size -> ``<folder>/team_sizes.{json,csv,png}``."""
-    settings = cfg.reproduce
+    settings = team_size_settings(cfg)
     status = read_status(folder)
     # a run that trained nothing (Solo, Random policy) is rebuilt from its overrides alone
     checkpoint = latest_checkpoint(Path(status["experiment"])) if status["trained"] else None
     overrides, config_name = run_overrides(Path(status["experiment"]))
-    task = HydraConfig.get().runtime.choices.task
-    sizes = list(settings.team_sizes or profile_of(task).eval_team_sizes)
     title = HydraConfig.get().job.override_dirname
 
     def write(partial):  # after each size: a stopped evaluation keeps the finished ones
         write_results({**partial, "source": str(checkpoint or overrides)}, folder, title=title)
 
     evaluate_team_sizes(
-        overrides, checkpoint, sizes, settings.episodes, seed=1000 + cfg.seed, config_name=config_name,
+        overrides, checkpoint, settings["sizes"], settings["episodes"], seed=settings["seed"], config_name=config_name,
         finished=write,
     )
+    return {"team_sizes_settings": settings}
 
 
-def step(folder: Path, name: str, action) -> bool:
-    """Runs one step unless ``status.json`` records it done; records state and wall time.
-    Returns whether the step is done (``False``: it failed, recorded and printed)."""
-    if read_status(folder).get(f"{name}_done"):
-        print(f"[reproduce] {name} done before, skipped: {folder}", flush=True)
-        return True
-    write_status(folder, state=f"running {name}", started=time.time(), failed_step=None, error=None, traceback=None)
+def step(folder: Path, name: str, action, settings: Optional[Dict[str, Any]] = None,
+         recorded=lambda folder, status: None) -> bool:
+    """Runs one step unless ``status.json`` records it done with these ``settings`` (as
+    ``recorded`` reads them; a step done with others is done again, saying so); records
+    state, wall and CPU time summed over its attempts. Returns whether the step is done
+    (``False``: it failed, recorded and printed)."""
+    status = read_status(folder)
+    costs = {"wall_s": 0.0, "cpu_s": 0.0, "attempts": 0}
+    if status.get(f"{name}_done"):
+        done_with = recorded(folder, status)
+        if settings is None or done_with == settings:
+            print(f"[reproduce] {name} done before, skipped: {folder}", flush=True)
+            return True
+        changed = ", ".join(f"{k}: {(done_with or {}).get(k)!r} there, {v!r} now" for k, v in settings.items()
+                            if (done_with or {}).get(k) != v)
+        print(f"[reproduce] {name} was done with other settings ({changed}): done again: {folder}", flush=True)
+    else:
+        costs = dict(status.get(f"{name}_earlier") or costs)
+        killed = status.get(f"{name}_attempt")  # an attempt killed after a checkpoint: its cost so far
+        if killed:
+            costs = {"wall_s": costs["wall_s"] + killed["wall_s"], "cpu_s": costs["cpu_s"] + killed["cpu_s"],
+                     "attempts": costs["attempts"] + 1}
+    write_status(folder, state=f"running {name}", started=time.time(), failed_step=None, error=None, traceback=None,
+                 **{f"{name}_done": False, f"{name}_earlier": costs, f"{name}_attempt": None})
     start, cpu_start = time.perf_counter(), time.process_time()
     try:
         fields = action() or {}
@@ -148,9 +275,25 @@ def step(folder: Path, name: str, action) -> bool:
         print(f"[reproduce] {name} FAILED: {folder}: {type(error).__name__}: {error}", flush=True)
         return False
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
-    write_status(folder, state="done", **{f"{name}_done": True, f"{name}_wall_s": wall, f"{name}_cpu_s": cpu}, **fields)
+    write_status(folder, state="done", **{
+        f"{name}_done": True, f"{name}_wall_s": wall + costs["wall_s"], f"{name}_cpu_s": cpu + costs["cpu_s"],
+        f"{name}_attempts": costs["attempts"] + 1, f"{name}_attempt": None}, **fields)
     print(f"[reproduce] {name} done in {wall:.0f} s: {folder}", flush=True)
     return True
+
+
+def run_steps(cfg: DictConfig, folder: Path) -> bool:
+    """The run's steps under its folder's lock; whether all of them are done."""
+    try:
+        with held(folder):
+            done = step(folder, "train", lambda: train(cfg, folder))
+            if done and cfg.reproduce.figure in TEAM_SIZES_FIGURES:
+                done = step(folder, "team_sizes", lambda: team_sizes(cfg, folder), team_size_settings(cfg),
+                            recorded_team_size_settings)
+            return done
+    except (HeldError, StatusError) as error:  # nothing of the run is touched
+        print(f"[reproduce] {error}", flush=True)
+        return False
 
 
 @hydra.main(version_base=None, config_path="pkg://benchmarl.conf", config_name="reproduce")
@@ -158,8 +301,9 @@ def job(cfg: DictConfig) -> None:
     torch.set_num_threads(int(cfg.reproduce.threads))
     folder = Path(HydraConfig.get().runtime.output_dir)
     print(f"[reproduce] {folder}", flush=True)
-    if step(folder, "train", lambda: train(cfg, folder)) and cfg.reproduce.figure in TEAM_SIZES_FIGURES:
-        step(folder, "team_sizes", lambda: team_sizes(cfg, folder))
+    # a sweep goes on past a failed run (the sweep scripts check the records after it); one run exits non-zero
+    if not run_steps(cfg, folder) and HydraConfig.get().mode != RunMode.MULTIRUN:
+        raise SystemExit(1)
 
 
 if __name__ == "__main__":

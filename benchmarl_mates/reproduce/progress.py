@@ -19,7 +19,7 @@ from typing import Dict, List, Tuple
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from omegaconf import OmegaConf
 
-from benchmarl_mates.reproduce.job import read_status
+from benchmarl_mates.reproduce.job import read_status, StatusError
 
 
 def expected_runs(sweep_dir: Path, multirun: Path) -> List[Path]:
@@ -47,7 +47,11 @@ def progress(sweep_dir: Path, sweeps: List[Path]) -> Dict[str, List[Tuple[Path, 
     table: Dict[str, List[Tuple[Path, str, float]]] = {"done": [], "running": [], "failed": [], "pending": []}
     folders = [f for sweep in sweeps if sweep.is_file() for f in expected_runs(sweep_dir, sweep)]
     for folder in dict.fromkeys(folders):
-        status = read_status(folder)
+        try:
+            status = read_status(folder)
+        except StatusError as error:  # a record that cannot be read counts as a failure, named
+            table["failed"].append((folder, str(error), 0.0))
+            continue
         state = status.get("state", "pending")
         wall = sum(v for k, v in status.items() if k.endswith("_wall_s"))
         if state.startswith("running"):
