@@ -659,3 +659,26 @@ def test_a_damaged_resume_checkpoint_is_set_aside_and_costs_add_over_attempts(tm
     status = json.loads((folder / "status.json").read_text())
     assert status["train_done"] and status["train_attempts"] == 2 and status["train_wall_s"] > 100
     assert status["damaged_checkpoints"] == [str(aside)]
+
+
+def test_retraining_the_solo_phase_leaves_the_runs_built_on_the_earlier_one_evaluable(tmp_path, monkeypatch):
+    import json
+
+    from pathlib import Path
+
+    from benchmarl_mates.evaluate import evaluate_team_sizes, latest_checkpoint, run_overrides
+
+    monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(tmp_path / "cache"))
+    assert _job(tmp_path, "model=mates").returncode == 0
+    mates = _run_folder(tmp_path, "mates")
+    experiment = next(p.parent for p in mates.rglob("prerequisites.json"))
+    earlier = json.loads((experiment / "prerequisites.json").read_text())["solo"]
+    retrained = _job(tmp_path, "model=solo", "solo.retrain=true")
+    assert retrained.returncode == 0, retrained.stderr[-2000:]
+    assert "trained again: the earlier run (" in retrained.stdout and "stay there for the runs built on them" in retrained.stdout
+    solo = tmp_path / "out" / "runs" / "ci" / "algorithm=ippo,model=solo,solo.retrain=true,task=vmas/navigation"
+    later = json.loads(next(solo.rglob("prerequisites.json")).read_text())["solo"]
+    assert later != earlier and Path(earlier).is_file() and Path(later).is_file()
+    overrides, config_name = run_overrides(experiment)
+    results = evaluate_team_sizes(overrides, latest_checkpoint(experiment), [2], 2, seed=1000, config_name=config_name)
+    assert results["metrics"][2]["completion"]["n"] == 2

@@ -171,6 +171,17 @@ class CacheEntry:
         )
 
     def commit(self, scratch: Path) -> None:
-        """Makes the complete ``scratch`` the entry (one rename)."""
+        """Makes the complete ``scratch`` the entry (one rename). An entry trained again
+        keeps the experiment folders of the one it replaces, at their paths: runs built on
+        the earlier checkpoint (their ``prerequisites.json`` names it) can still be
+        evaluated and inspected; ``run.json`` is the new run's."""
+        if self.folder.is_dir():
+            earlier = [p for p in self.folder.iterdir() if p.is_dir() and not (scratch / p.name).exists()]
+            for folder in earlier:
+                folder.rename(scratch / folder.name)
+            if earlier:
+                print(f"[benchmarl-mates] {self.kind} cache entry {self.folder} trained again: the earlier "
+                      f"run{'s' if len(earlier) > 1 else ''} ({', '.join(p.name for p in earlier)}) stay there "
+                      "for the runs built on them", flush=True)
         shutil.rmtree(self.folder, ignore_errors=True)
         scratch.rename(self.folder)
