@@ -4,8 +4,8 @@
 # MATES and Classic MARL one after the other, sampling, training and the buffer on the
 # device; then prints the wall time of each run's training from its status.json.
 # Then the mixed case: POGEMA (a numpy environment) sampled on the CPU and trained on the
-# device, beside the same run all on the CPU, for $ITERS iterations of the paper scale
-# each (the solo phase likewise capped: a timing, not a result); prints each run's median
+# device, beside the same run all on the CPU, for exactly $ITERS iterations of the scale's
+# batches each (the solo phase likewise: a timing, not a result); prints each run's median
 # iteration time (BenchMARL's timers_iteration_time.csv) and their ratio.
 #
 #   reproduce/gpu_cell.sh [--device cuda] [common.sh options: --scale, --seeds, --out, ...]
@@ -36,8 +36,9 @@ for status in sorted(runs.rglob("status.json")):
 PY
 TRAINED_ON="$DEVICE,cpu"
 [[ "$DEVICE" == cpu ]] && TRAINED_ON=cpu  # on a CPU the two runs are one
-run_sweep gpu_cell algorithm=ippo task=pogema/lifelong model=mates "experiment.max_n_iters=$ITERS" \
-  "+solo.experiment.max_n_iters=$ITERS" experiment.sampling_device=cpu "experiment.train_device=$TRAINED_ON"
+run_sweep gpu_cell algorithm=ippo task=pogema/lifelong model=mates experiment.max_n_frames=null \
+  "experiment.max_n_iters=$ITERS" ++solo.experiment.max_n_frames=null "++solo.experiment.max_n_iters=$ITERS" \
+  experiment.sampling_device=cpu "experiment.train_device=$TRAINED_ON"
 python - "$RUNS" <<'PY'
 import csv, json, statistics, sys
 from pathlib import Path
