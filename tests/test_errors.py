@@ -92,8 +92,22 @@ def untouched(tmp_path, monkeypatch):
 
 
 BAD_OVERRIDES = {
-    "no solo frames": (["+solo.experiment.max_n_frames=0"], r"solo run would train on 0 frames.*solo.experiment.max_n_frames"),
-    "negative frames": (["experiment.max_n_frames=-5"], r"This run would train on -5 frames: set a positive experiment.max_n_frames"),
+    "no solo frames": (["+solo.experiment.max_n_frames=0"], r"solo.experiment.max_n_frames=0: must be a whole number >= 1 \(or null: unset\); e.g. solo.experiment.max_n_frames=600000\."),
+    "negative frames": (["experiment.max_n_frames=-5"], r"experiment.max_n_frames=-5: must be a whole number >= 1 \(or null: unset\)"),
+    # numbers checked for their meaning, nan and inf refused, the example the algorithm's default
+    "a non-finite lambda": (["algorithm.lmbda=nan"], r"algorithm.lmbda=nan: must be a number in \[0, 1\]; e.g. algorithm.lmbda=0.9\."),
+    "an infinite clip in the solo phase": (["+solo.algorithm.clip_epsilon=inf"], r"solo.algorithm.clip_epsilon=inf: must be a number > 0; e.g. solo.algorithm.clip_epsilon=0.2\."),
+    "a non-finite critic coefficient": (["algorithm.critic_coef=-inf"], r"algorithm.critic_coef=-inf: must be a number >= 0"),
+    "a discount past 1": (["experiment.gamma=1.5"], r"experiment.gamma=1.5: must be a number in \[0, 1\]; e.g. experiment.gamma=0.99\."),
+    "a target update past 1": (["experiment.polyak_tau=2"], r"experiment.polyak_tau=2.0: must be a number in \(0, 1\]"),
+    "no evaluation interval": (["experiment.evaluation_interval=0"], r"experiment.evaluation_interval=0: must be a whole number >= 1"),
+    "a negative SAC temperature": (["algorithm=isac", "algorithm.alpha_init=-1"], r"algorithm.alpha_init=-1.0: must be a number > 0; e.g. algorithm.alpha_init=1.0\."),
+    "a mixer of no width": (["algorithm=qmix", "experiment.prefer_continuous_actions=false", "algorithm.mixing_embed_dim=0"], r"algorithm.mixing_embed_dim=0: must be a whole number >= 1; e.g. algorithm.mixing_embed_dim=32\."),
+    "an adapter of zero units": (["model.adapter_num_cells=[0]"], r"model.adapter_num_cells=\[0\]: must be a list of whole numbers >= 1; e.g. model.adapter_num_cells=\[64\]\."),
+    "an adapter of negative width": (["model.adapter_num_cells=[-5]"], r"model.adapter_num_cells=\[-5\]: must be a list of whole numbers >= 1"),
+    "an adapter-only network of zero units": (["model=adapter_only", "model.adapter_num_cells=[0]"], r"model.adapter_num_cells=\[0\]: must be a list of whole numbers >= 1"),
+    "a POGEMA adapter of no channels": (["task=pogema/lifelong", "model.adapter_channels=0"], r"model.adapter_channels=0: must be a whole number >= 1; e.g. model.adapter_channels=32\."),
+    "a centralised critic of zero units": (["algorithm=mappo", "critic_model.num_cells=[0]"], r"critic_model.num_cells=\[0\]: must be a list of whole numbers >= 1"),
     "unknown adapter init": (["model.adapter_init=foo"], r"model.adapter_init must be one of \('plain', 'identity', 'solo_view'\), got 'foo'"),
     "unknown adapter input norm": (["model.adapter_input_norm=batch"], r"model.adapter_input_norm must be one of \('none', 'layer'\), got 'batch'"),
     "unknown solo experiment field": (["+solo.experiment.max_frames=10"], r"solo.experiment has unknown experiment fields \['max_frames'\]"),
@@ -150,6 +164,25 @@ def test_bad_override_stops_before_training(tmp_path, untouched, case):
     command = [c for c in command if not any(c.split("=")[0] == o.split("=")[0] for o in overrides)]
     with pytest.raises(Exception, match=message):
         experiment_from_overrides(command + overrides)
+
+
+def test_a_frame_budget_of_part_of_a_batch_is_rounded_up_and_said(tmp_path, capsys):
+    # experiment=ci collects 600 frames a batch: a budget of 100 trains 600, and the cache
+    # key says what is trained, not what was asked
+    import dataclasses
+
+    from benchmarl_mates.option_checks import trained_frames
+
+    run = solo_run(tmp_path)
+    asked = dataclasses.replace(run.experiment_config, max_n_frames=100)
+    assert trained_frames(asked, on_policy=True, prefix="solo.experiment", run="The solo run") == 600
+    assert ("solo.experiment.max_n_frames=100 is not a whole number of collected batches "
+            "(solo.experiment.on_policy_collected_frames_per_batch=600): the solo run trains 600 frames (1 iteration)"
+            ) in capsys.readouterr().out
+    rounded = dataclasses.replace(run, experiment_config=asked)
+    assert "_frames600_" in rounded.key() and rounded.key() != run.key()  # the asked budget stays in the digest
+    assert trained_frames(dataclasses.replace(asked, max_n_frames=1200), on_policy=True) == 1200  # whole: no line
+    assert capsys.readouterr().out == ""
 
 
 def test_a_checkpoint_that_would_run_code_is_refused_not_executed(tmp_path, untouched):

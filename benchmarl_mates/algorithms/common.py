@@ -36,7 +36,7 @@ from benchmarl_mates.algorithms.learning_rates import describe, EXPERIMENT_LR, p
 from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.checkpoints import LOSS_FAMILIES
 from benchmarl_mates.models.roles import apply_roles, loss_roles, SoloBackedConfig
-from benchmarl_mates.option_checks import check_experiment, settings_from
+from benchmarl_mates.option_checks import check_algorithm, check_experiment, check_option, settings_from, trained_frames
 from benchmarl_mates.prerequisites.run import algorithm_fields, algorithm_name, spec_shapes
 from benchmarl_mates.prerequisites.settings import preserved_random_state, resolve_checkpoint, RunSettings
 from benchmarl_mates.prerequisites.solo import solo_phase
@@ -99,14 +99,13 @@ class MatesAlgorithm:
     def __init__(self, solo: Dict, **kwargs):
         super().__init__(**kwargs)
         check_experiment(self.experiment_config)
+        check_algorithm(self.experiment.algorithm_config)
+        for prefix, config in (("model", self.model_config), ("critic_model", self.critic_model_config)):
+            if hasattr(config, "num_cells"):  # BenchMARL's MLP as a centralised critic
+                check_option(f"{prefix}.num_cells", config.num_cells, "widths", example="[256, 256]")
         self.solo = settings_from("solo", RunSettings, solo)
         self.prerequisites: Dict[str, str] = {}
-        frames = self.experiment_config.get_max_n_frames(self.on_policy)
-        if frames <= 0:
-            raise ValueError(
-                f"This run would train on {frames} frames: set a positive "
-                "experiment.max_n_frames (or experiment.max_n_iters)."
-            )
+        trained_frames(self.experiment_config, self.on_policy)
         name = task_name(self.experiment.task)
         check_algorithm_task(algorithm_name(self.experiment.algorithm_config), name)
         if self.facts.critic == NO_CRITIC and getattr(self.model_config, "train_head", False):

@@ -30,7 +30,7 @@ from benchmarl.models.common import Model
 from benchmarl_mates.models.adapter import ConvObservationAdapter
 from benchmarl_mates.models.package_config import PackageModelConfig
 from benchmarl_mates.models.roles import ADAPTER, HEAD, RoleModel
-from benchmarl_mates.option_checks import check_option
+from benchmarl_mates.option_checks import check_option, check_options
 
 
 def _is_image(input_spec, in_keys) -> bool:
@@ -123,6 +123,8 @@ class AdapterOnlyConfig(PackageModelConfig):
 
     def __post_init__(self):
         check_option("model.lr", self.lr, "positive", optional=True)
+        check_options("model", vars(self), {"adapter_num_cells": "widths", "adapter_channels": "count"},
+                      examples={"adapter_num_cells": "[64]", "adapter_channels": 32})
 
     @staticmethod
     def associated_class():

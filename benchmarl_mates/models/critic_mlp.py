@@ -31,6 +31,7 @@ class CriticMlpConfig(MlpConfig):
 
     def __post_init__(self):
         check_option("critic_model.lr", self.lr, "positive", optional=True)
+        check_option("critic_model.num_cells", self.num_cells, "widths", example="[256, 256]")
 
     @staticmethod
     def associated_class():

@@ -190,6 +190,10 @@ class MatesFields(SoloBackedConfig):
     def __post_init__(self):
         super().__post_init__()
         check_options("model", vars(self), {"train_head": "bool", "check_finite": "bool"})
+        # the adapter's sizes, of whichever adapter this config has (MatesMlp's, MatesCnn's, both)
+        sizes = {"adapter_num_cells": "widths", "adapter_channels": "count"}
+        check_options("model", vars(self), {k: rule for k, rule in sizes.items() if hasattr(self, k)},
+                      examples={"adapter_num_cells": "[64]", "adapter_channels": 32})
         if self.adapter_init not in ADAPTER_INITS:
             raise ValueError(
                 f"model.adapter_init must be one of {ADAPTER_INITS}, got '{self.adapter_init}' "

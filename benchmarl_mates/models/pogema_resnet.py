@@ -19,6 +19,7 @@ from torch import nn
 from benchmarl.models.common import Model
 
 from benchmarl_mates.models.package_config import PackageModelConfig
+from benchmarl_mates.option_checks import check_options
 
 
 class ResidualBlock(nn.Module):
@@ -89,6 +90,10 @@ class PogemaResNetConfig(PackageModelConfig):
     registry_name = "pogema_resnet"
     num_channels: int = MISSING
     num_res_blocks: int = MISSING
+
+    def __post_init__(self):
+        check_options("model", vars(self), {"num_channels": "count", "num_res_blocks": "frames"},
+                      examples={"num_channels": 64, "num_res_blocks": 1})
 
     @staticmethod
     def associated_class():

@@ -26,6 +26,7 @@ from benchmarl.experiment import Experiment, ExperimentConfig
 
 from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
 from benchmarl_mates.models.solo_network import model_config_from_dict
+from benchmarl_mates.option_checks import check_algorithm, check_experiment, trained_frames
 from benchmarl_mates.prerequisites.cache import CACHE_VARIABLE, CacheEntry, check_cache_dir, default_cache_dir, saved_bytes
 from benchmarl_mates.prerequisites.selection import BestEvaluationCheckpoint, check_selection
 
@@ -132,13 +133,10 @@ class PrerequisiteRun:
                 "evaluation, but experiment.evaluation is off: set experiment.evaluation=true "
                 f"(or +{self.kind}.experiment.evaluation=true), or {self.kind}.select=last."
             )
-        frames = self.experiment_config.get_max_n_frames(self.algorithm_config.on_policy())
-        if frames <= 0:
-            raise ValueError(
-                f"The {self.kind} run would train on {frames} frames: set a positive "
-                "experiment.max_n_frames (or max_n_iters), or, for the solo phase alone, "
-                "+solo.experiment.max_n_frames=..."
-            )
+        check_experiment(self.experiment_config, f"{self.kind}.experiment")
+        check_algorithm(self.algorithm_config, f"{self.kind}.algorithm")
+        trained_frames(self.experiment_config, self.algorithm_config.on_policy(), f"{self.kind}.experiment",
+                       f"The {self.kind} run")
 
     def key_fields(self) -> Dict[str, Any]:
         experiment = {
@@ -169,7 +167,8 @@ class PrerequisiteRun:
     def key(self) -> str:
         fields = self.key_fields()
         digest = hashlib.sha256(json.dumps(fields, sort_keys=True).encode()).hexdigest()
-        frames = self.experiment_config.get_max_n_frames(self.algorithm_config.on_policy())
+        on_policy = self.algorithm_config.on_policy()  # the frames trained: whole batches
+        frames = self.experiment_config.get_max_n_iters(on_policy) * self.experiment_config.collected_frames_per_batch(on_policy)
         name = self.task_name.replace("/", "-")
         return f"{name}_{fields['algorithm']}_seed{self.seed}_frames{frames}_{digest[:12]}"
 
