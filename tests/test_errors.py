@@ -101,6 +101,7 @@ BAD_OVERRIDES = {
     "a discount past 1": (["experiment.gamma=1.5"], r"experiment.gamma=1.5: must be a number in \[0, 1\]; e.g. experiment.gamma=0.99\."),
     "a target update past 1": (["experiment.polyak_tau=2"], r"experiment.polyak_tau=2.0: must be a number in \(0, 1\]"),
     "no evaluation interval": (["experiment.evaluation_interval=0"], r"experiment.evaluation_interval=0: must be a whole number >= 1"),
+    "a restore file that is not there": (["experiment.restore_file=/nowhere/checkpoint_600.pt"], r"experiment.restore_file=/nowhere/checkpoint_600.pt: no such file\. Point it at a checkpoints/checkpoint_<frames>.pt"),
     "a negative SAC temperature": (["algorithm=isac", "algorithm.alpha_init=-1"], r"algorithm.alpha_init=-1.0: must be a number > 0; e.g. algorithm.alpha_init=1.0\."),
     "a mixer of no width": (["algorithm=qmix", "experiment.prefer_continuous_actions=false", "algorithm.mixing_embed_dim=0"], r"algorithm.mixing_embed_dim=0: must be a whole number >= 1; e.g. algorithm.mixing_embed_dim=32\."),
     "an adapter of zero units": (["model.adapter_num_cells=[0]"], r"model.adapter_num_cells=\[0\]: must be a list of whole numbers >= 1; e.g. model.adapter_num_cells=\[64\]\."),
@@ -208,6 +209,13 @@ def test_a_team_checkpoint_is_not_a_solo_checkpoint(tmp_path):
     (checkpoint,) = tmp_path.rglob("checkpoint_*.pt")
     with pytest.raises(CheckpointError, match="holds the experience of 3 agents.*trained alone"):
         experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.checkpoint={checkpoint}"))
+    # nor one to restore a MATES run from: refused before the solo phase trains
+    cache = tmp_path / "fresh_cache"
+    with pytest.raises(ValueError, match=r"experiment.restore_file=.* is a checkpoint of a 'ippo_navigation_mlp' run "
+                                         r"\(algorithm_task_model\), this run is 'matesippo_navigation_mates'.*model=layers/mlp"):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"experiment.restore_file={checkpoint}",
+                                               f"solo.cache_dir={cache}"))
+    assert not cache.exists()
 
 
 def test_a_discovery_solo_with_other_lidar_counts_of_the_same_width(tmp_path):

@@ -90,6 +90,33 @@ class LossFacts:
 MATES_CONFIGS: Dict[str, type] = {}
 
 
+def check_restored_run(experiment) -> None:
+    """Refuses ``experiment.restore_file`` unless it is a checkpoint of a run of this
+    algorithm, task and model, before any prerequisite trains: BenchMARL loads it only at the
+    end of the set-up, and names a restored run's folder ``<algorithm>_<task>_<model>__<id>``
+    (``Experiment._setup_name``; its ``reload_from_file`` relies on the same layout)."""
+    restore = experiment.config.restore_file
+    if restore is None:
+        return
+    path = Path(restore).expanduser()
+    if not path.is_file():
+        raise FileNotFoundError(
+            f"experiment.restore_file={restore}: no such file. Point it at a checkpoints/checkpoint_<frames>.pt "
+            "of a run of this algorithm, task and model, or leave it unset to start a new run.")
+    ours = f"{experiment.algorithm_name}_{experiment.task_name}_{experiment.model_name}"
+    folder = path.resolve().parent.parent.name
+    theirs = folder.split("__")[0] if "__" in folder else None
+    if theirs is None:
+        print(f"[benchmarl-mates] experiment.restore_file={restore}: its folder '{folder}' is not named as "
+              "BenchMARL names runs, so which algorithm, task and model it ran cannot be checked before loading",
+              flush=True)
+    elif theirs != ours:
+        raise ValueError(
+            f"experiment.restore_file={restore} is a checkpoint of a '{theirs}' run (algorithm_task_model), "
+            f"this run is '{ours}': its weights do not fit this run's networks. Restore it with the algorithm and "
+            "model it was trained with (model=layers/mlp for Classic MARL), or leave experiment.restore_file unset.")
+
+
 class MatesAlgorithm:
     """Mixin, before a BenchMARL algorithm in the bases (``algorithms/variants.py`` makes
     one class per algorithm from its :class:`LossFacts`, its ``facts``)."""
@@ -103,6 +130,7 @@ class MatesAlgorithm:
         for prefix, config in (("model", self.model_config), ("critic_model", self.critic_model_config)):
             if hasattr(config, "num_cells"):  # BenchMARL's MLP as a centralised critic
                 check_option(f"{prefix}.num_cells", config.num_cells, "widths", example="[256, 256]")
+        check_restored_run(self.experiment)
         self.solo = settings_from("solo", RunSettings, solo)
         self.prerequisites: Dict[str, str] = {}
         trained_frames(self.experiment_config, self.on_policy)
