@@ -323,15 +323,74 @@ def test_scratch_folders_of_dead_runs_are_removed(tmp_path):
     assert not list(run.folder.parent.glob("*.tmp*"))
 
 
-def test_a_read_only_cache_names_the_setting(tmp_path, monkeypatch, untouched):
+@pytest.mark.parametrize("fault", ["permission", "read-only file system"])
+def test_a_read_only_cache_names_the_setting(tmp_path, monkeypatch, untouched, fault):
+    import errno
     from pathlib import Path
 
-    def refuse(self, *args, **kwargs):
-        raise PermissionError(13, "Permission denied", str(self))
+    from benchmarl_mates.prerequisites import cache as prerequisite_cache
 
-    monkeypatch.setattr(Path, "mkdir", refuse)  # root ignores chmod; refuse as a read-only disk does
-    with pytest.raises(PermissionError, match=r"read_only \(solo.cache_dir\) is not writable: point solo.cache_dir at a writable folder"):
+    if fault == "permission":
+        def refuse(self, *args, **kwargs):
+            raise PermissionError(13, "Permission denied", str(self))
+
+        monkeypatch.setattr(Path, "mkdir", refuse)  # root ignores chmod; refuse as a read-only disk does
+        error, why = PermissionError, "Permission denied"
+    else:  # the folder exists (mkdir writes nothing); the first file written into it fails
+        (tmp_path / "read_only" / "solo").mkdir(parents=True)
+
+        def read_only(*args, **kwargs):
+            raise OSError(errno.EROFS, "Read-only file system")
+
+        monkeypatch.setattr(prerequisite_cache.tempfile, "mkstemp", read_only)
+        error, why = OSError, "Read-only file system"
+    with pytest.raises(error, match=rf"read_only \(solo.cache_dir\) cannot be written \({why}\): point solo.cache_dir at a writable folder"):
         solo_run(tmp_path, cache=tmp_path / "read_only").checkpoint()
+
+
+def test_a_cache_folder_linked_to_nothing_names_the_link(tmp_path, untouched):
+    cache = tmp_path / "cache"
+    cache.mkdir()
+    (cache / "solo").symlink_to(tmp_path / "unmounted" / "solo")
+    with pytest.raises(OSError, match=r"The solo cache folder .*cache/solo \(solo.cache_dir\) is a link to .*unmounted/solo, "
+                                      r"which does not exist: create that folder or remove the link"):
+        solo_run(tmp_path, cache=cache).checkpoint()
+
+
+def test_a_disk_that_fills_while_the_solo_run_sets_up_names_the_cache(tmp_path, monkeypatch, untouched):
+    import errno
+
+    from benchmarl_mates.prerequisites import run as prerequisite_run
+
+    def full(*args, **kwargs):  # as BenchMARL's csv logger creating its folders on a full disk
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(prerequisite_run, "Experiment", full)
+    run = solo_run(tmp_path, cache=tmp_path / "cache")
+    with pytest.raises(OSError, match=r"The solo cache .*cache ran out of disk space while the solo run was set up or wrote "
+                                      r"its files .*point BENCHMARL_MATES_CACHE \(or solo.cache_dir\) at a folder with room"):
+        run.checkpoint()
+    assert not list(run.folder.parent.glob("*.tmp*"))  # the scratch is removed
+
+
+def test_an_unquoted_home_in_an_override_gets_the_spelling_that_works():
+    from benchmarl_mates.override_hints import home_hints
+
+    (hint,) = home_hints(["algorithm=ippo", "solo.cache_dir=~/runs", "+reproduce.out=/abs"])
+    assert hint == ("[benchmarl-mates] solo.cache_dir=~/runs: Hydra's override grammar does not take an unquoted ~ in a "
+                    "value (its error follows). Write solo.cache_dir=$HOME/runs: the shell expands it.")
+    assert home_hints(["~solo.cache_dir", "experiment.save_folder=/tmp/~x"]) == []  # Hydra's delete, a ~ inside
+
+
+def test_benchmarl_run_prints_the_home_hint_before_hydras_error(tmp_path):
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-m", "benchmarl.run", "algorithm=ippo", "model=mates", "task=vmas/navigation",
+                           "solo.cache_dir=~/runs"], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert done.returncode != 0
+    hint = done.stderr.index("Write solo.cache_dir=$HOME/runs: the shell expands it.")
+    assert hint < done.stderr.index("LexerNoViableAltException")
 
 
 def test_check_finite_names_the_key_and_agent(build):
@@ -490,7 +549,7 @@ def test_a_cache_that_is_a_file_or_cannot_be_made_names_its_setting(tmp_path, mo
         overrides.append(f"solo.cache_dir={cache}")
     else:
         monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(cache))
-    why = "is a file, not a folder" if fault == "a file" else r"cannot be created \(Not a directory\)"
+    why = "is a file, not a folder" if fault == "a file" else r"cannot be written \(Not a directory\)"
     with pytest.raises(OSError, match=rf"The solo cache {cache} \({setting}\) {why}: point {setting} at a writable folder\."):
         experiment_from_overrides(overrides)
 

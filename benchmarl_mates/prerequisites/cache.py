@@ -11,10 +11,12 @@ that is a file, or cannot be made, is refused naming the setting that chose it.
 """
 from __future__ import annotations
 
+import errno
 import io
 import os
 import shutil
 import socket
+import tempfile
 import time
 from pathlib import Path
 from typing import List, Optional
@@ -61,17 +63,31 @@ def cache_setting(kind: str, cache_dir: Optional[str]) -> str:
 
 
 def check_cache_dir(path: Path, setting: str, kind: str) -> None:
-    """Refuses a cache ``path`` that is a file or cannot be made, naming ``setting``."""
+    """Refuses a cache ``path`` (and its ``<kind>/`` folder) that is a file, a link to nothing,
+    cannot be made or cannot be written (a read-only file system included), naming
+    ``setting``, the path and the fix, before any prerequisite trains."""
     fix = (f"point {setting} at a writable folder" if setting != "the default cache"
            else f"set {CACHE_VARIABLE} (or {kind}.cache_dir) to a writable folder")
-    if path.exists() and not path.is_dir():
-        raise OSError(f"The {kind} cache {path} ({setting}) is a file, not a folder: {fix}.")
+    for folder in (path, path / kind):
+        if folder.is_symlink() and not folder.exists():
+            raise OSError(f"The {kind} cache folder {folder} ({setting}) is a link to {os.readlink(folder)}, "
+                          f"which does not exist: create that folder or remove the link, or {fix}.")
+        if folder.exists() and not folder.is_dir():
+            raise OSError(f"The {kind} cache {folder} ({setting}) is a file, not a folder: {fix}.")
     try:
-        path.mkdir(parents=True, exist_ok=True)
-    except PermissionError:
-        raise PermissionError(f"The {kind} cache {path} ({setting}) is not writable: {fix}.") from None
+        (path / kind).mkdir(parents=True, exist_ok=True)
+        probe, name = tempfile.mkstemp(dir=path / kind, prefix=".writable")  # mkdir of an existing folder writes nothing
+        os.close(probe)
+        os.unlink(name)
     except OSError as error:
-        raise OSError(f"The {kind} cache {path} ({setting}) cannot be created ({error.strerror or error}): {fix}.") from None
+        reason = error.strerror or str(error)
+        raise type(error)(f"The {kind} cache {path} ({setting}) cannot be written ({reason}): {fix}.") from None
+
+
+def is_out_of_space(error: BaseException) -> bool:
+    """Whether ``error`` says the disk is full (``ENOSPC``, or torch's truncated write)."""
+    return (getattr(error, "errno", None) == errno.ENOSPC or "No space left" in str(error)
+            or "unexpected pos" in str(error))
 
 
 def _process_alive(pid: int) -> bool:
@@ -145,9 +161,9 @@ class CacheEntry:
             scratch = parent / f"{self.folder.name}.tmp{_scratch_owner()}"
             shutil.rmtree(scratch, ignore_errors=True)
             scratch.mkdir()
-        except PermissionError:
-            raise PermissionError(
-                f"The {self.kind} cache {self.cache_dir} is not writable: point "
+        except OSError as error:
+            raise type(error)(
+                f"The {self.kind} cache {self.cache_dir} cannot be written ({error.strerror or error}): point "
                 f"{CACHE_VARIABLE} (or {self.kind}.cache_dir) at a writable folder."
             ) from None
         return scratch
@@ -166,7 +182,7 @@ class CacheEntry:
         """``error`` (the disk filled while the entry was written) as the error naming the fix."""
         return OSError(
             f"The {self.kind} cache {self.cache_dir} ran out of disk space while the "
-            f"{self.kind} run wrote its checkpoint ({error}): free space there or point "
+            f"{self.kind} run was set up or wrote its files ({error}): free space there or point "
             f"{CACHE_VARIABLE} (or {self.kind}.cache_dir) at a folder with room."
         )
 

@@ -27,7 +27,9 @@ from benchmarl.experiment import Experiment, ExperimentConfig
 from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
 from benchmarl_mates.models.solo_network import model_config_from_dict
 from benchmarl_mates.option_checks import check_algorithm, check_experiment, trained_frames
-from benchmarl_mates.prerequisites.cache import CACHE_VARIABLE, CacheEntry, check_cache_dir, default_cache_dir, saved_bytes
+from benchmarl_mates.prerequisites.cache import (
+    CACHE_VARIABLE, CacheEntry, check_cache_dir, default_cache_dir, is_out_of_space, saved_bytes,
+)
 from benchmarl_mates.prerequisites.selection import BestEvaluationCheckpoint, check_selection
 
 #: Experiment fields that change where and how a run is logged, not its weights.
@@ -227,6 +229,29 @@ class PrerequisiteRun:
             needed += int(2 * frames * frame)  # the buffer holds processed keys beside the env's
         return int(needed * 1.1) + (1 << 20)
 
+    def _trained_experiment(self, scratch: Path, selection: Optional[BestEvaluationCheckpoint]) -> Experiment:
+        """The run's BenchMARL experiment, saved under ``scratch``, after training (once the
+        disk has room for its checkpoint)."""
+        experiment = Experiment(
+            task=task_config_registry[self.task_name].get_task(self.task_config),
+            algorithm_config=self.algorithm_config,
+            model_config=model_config_from_dict(self.actor),
+            critic_model_config=model_config_from_dict(self.critic),
+            seed=self.seed,
+            config=dataclasses.replace(
+                self.experiment_config,
+                save_folder=str(scratch),
+                checkpoint_at_end=selection is None,
+                checkpoint_interval=0,
+                keep_checkpoints_num=1,
+                restore_file=None,
+            ),
+            callbacks=[selection] if selection is not None else None,
+        )
+        self.entry.check_room(self._checkpoint_bytes(experiment), scratch)
+        experiment.run()
+        return experiment
+
     def run(self) -> Path:
         """Trains the experiment into a scratch folder, then moves it into the cache."""
         entry = self.entry
@@ -239,27 +264,10 @@ class PrerequisiteRun:
         )
         selection = BestEvaluationCheckpoint() if self.select == "best" else None
         try:
-            experiment = Experiment(
-                task=task_config_registry[self.task_name].get_task(self.task_config),
-                algorithm_config=self.algorithm_config,
-                model_config=model_config_from_dict(self.actor),
-                critic_model_config=model_config_from_dict(self.critic),
-                seed=self.seed,
-                config=dataclasses.replace(
-                    self.experiment_config,
-                    save_folder=str(scratch),
-                    checkpoint_at_end=selection is None,
-                    checkpoint_interval=0,
-                    keep_checkpoints_num=1,
-                    restore_file=None,
-                ),
-                callbacks=[selection] if selection is not None else None,
-            )
-            entry.check_room(self._checkpoint_bytes(experiment), scratch)
-            try:
-                experiment.run()
+            try:  # the disk may fill while the experiment sets up (its logger) or runs
+                experiment = self._trained_experiment(scratch, selection)
             except (OSError, RuntimeError) as error:
-                if "No space left" in str(error) or "unexpected pos" in str(error):
+                if is_out_of_space(error):
                     raise entry.out_of_space(error) from error
                 raise
             checkpoints = sorted(scratch.glob("*/checkpoints/checkpoint_*.pt"))

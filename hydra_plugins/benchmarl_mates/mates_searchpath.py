@@ -25,8 +25,10 @@ class MatesSearchPathPlugin(SearchPathPlugin):
             return
         from benchmarl_mates import register
         from benchmarl_mates.conf_dir import CONF_DIR  # the source tree's conf/ or the wheel's
+        from benchmarl_mates.override_hints import print_home_hints
 
         register()
+        print_home_hints()  # before Hydra refuses such an override in its own words
         # Ahead of BenchMARL's conf: our primary config.yaml shadows BenchMARL's
         # (same defaults plus the per-actor critic, experiment and variant hooks).
         search_path.prepend(
