@@ -17,7 +17,7 @@ from __future__ import annotations
 import pickle
 from functools import lru_cache
 from pathlib import Path
-from typing import Dict, Iterable, Optional, Sequence, Tuple
+from typing import Dict, Iterable, List, Optional, Sequence, Tuple
 
 import torch
 
@@ -165,6 +165,33 @@ def agents_held(checkpoint: str | Path, group: str) -> Optional[int]:
     return int(observation.shape[1])
 
 
+def _widths(weights: Sequence[torch.Size]) -> List[int]:
+    """The hidden widths of an MLP whose weights (per agent or not) are ``weights``, in order."""
+    return [int(w[-2]) for w in weights[:-1]]
+
+
+def _mismatch_cause(key: str, theirs: torch.Size, ours: torch.Size, source: Dict[str, torch.Tensor],
+                    named_params: Sequence[Tuple[str, torch.Tensor]]) -> str:
+    """What a weight of shape ``theirs`` (the checkpoint's ``key``) where the model has
+    ``ours`` means, and the setting that fixes it: the first layer reads another observation,
+    the last one gives another action output, a layer between is another network width."""
+    weights = [k for k in source if k.endswith("weight") and source[k].dim() >= 2]
+    if weights and key == weights[0] and theirs[:-1] == ours[:-1]:
+        return (f"the checkpoint's network reads {theirs[-1]} features, this run's observation gives {ours[-1]} (another "
+                "observation: e.g. another lidar ray count). Point solo.checkpoint (or model.checkpoint / "
+                "critic_model.checkpoint) at a checkpoint of this task's single-agent counterpart, or leave it unset "
+                "to train the solo phase.")
+    if weights and key == weights[-1] and theirs[-1] == ours[-1]:
+        return (f"the checkpoint's network outputs {theirs[-2]} numbers per agent, this run's {ours[-2]}: another action "
+                "type or algorithm (a discrete policy gives one logit or Q-value per action, a continuous one a loc and "
+                "a scale per action dimension, a critic one value, or one per action). Train the checkpoint with this "
+                "run's experiment.prefer_continuous_actions and algorithm, or set them to the checkpoint's.")
+    ours_weights = [p.shape for n, p in named_params if n.endswith("weight") and p.dim() >= 2]
+    return (f"the checkpoint's network has hidden widths {_widths([source[k].shape for k in weights])}, this run's "
+            f"{_widths(ours_weights)}. Set model.backbone (its num_cells) to the checkpoint's architecture, or point the "
+            "checkpoint setting at a run of this run's solo network.")
+
+
 def _match(name: str, source_keys) -> str:
     matches = [k for k in source_keys if k == name or k.endswith("." + name)]
     if len(matches) != 1:
@@ -216,6 +243,7 @@ def copy_tensors(
     by :func:`widened_columns` (full fine-tuning on a wider observation).
     """
     used = set()
+    named_params = list(named_params)
     for name, param in named_params:
         key = _match(name, source.keys())
         value = source[key]
@@ -229,10 +257,8 @@ def copy_tensors(
             else:
                 raise CheckpointError(
                     f"Shape mismatch: tensor '{name}' is {tuple(param.shape)} but tensor "
-                    f"'{key}' of {where} is {tuple(value.shape)}. The checkpoint was trained "
-                    "on a different observation or action format (e.g. another lidar ray "
-                    "count, or another algorithm): retrain the solo phase on this task's "
-                    "single-agent counterpart with this algorithm."
+                    f"'{key}' of {where} is {tuple(value.shape)}: "
+                    + _mismatch_cause(key, value.shape, param.shape, source, named_params)
                 )
         param.copy_(value)
         used.add(key)

@@ -184,11 +184,22 @@ def load_policy(experiment: Experiment, checkpoint: Path) -> None:
     policy = f"{ENTRIES[algorithm_name(experiment.algorithm_config)].facts.policy_params}."
     for group in experiment.group_map:
         loss, saved = experiment.losses[group], state.get(f"loss_{group}", {})
+        current = loss.state_dict()
+        # tensors whose shape the team size changed; the policy alone loads only where none is the policy's
+        reshaped = [k for k, v in saved.items() if k in current and getattr(v, "shape", None) is not None
+                    and getattr(current[k], "shape", None) is not None and v.shape != current[k].shape]
+        # TensorDictParams' load ignores a missing tensor (it would keep its random values)
+        missing, unexpected = sorted(set(current) - set(saved)), sorted(set(saved) - set(current))
+        if missing or unexpected:
+            raise CheckpointError(
+                f"{checkpoint} does not hold this method's networks for group '{group}' (missing {missing[:3]}, "
+                f"unexpected {unexpected[:3]}{' ...' if len(missing) > 3 or len(unexpected) > 3 else ''}): evaluate "
+                "it with the method, algorithm and model it was trained with.")
         try:
-            try:
+            if reshaped and not any(k.startswith(policy) for k in reshaped):
+                loss.load_state_dict({**current, **{k: v for k, v in saved.items() if k.startswith(policy)}})
+            else:
                 loss.load_state_dict(saved)
-            except (RuntimeError, ValueError):  # tensordict's "Failed to update" on another shape
-                loss.load_state_dict({**loss.state_dict(), **{k: v for k, v in saved.items() if k.startswith(policy)}})
         except (KeyError, RuntimeError, ValueError) as error:
             raise CheckpointError(
                 f"{checkpoint} does not load into this method at {len(experiment.group_map[group])} "

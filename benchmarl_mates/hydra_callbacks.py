@@ -7,6 +7,7 @@ and a method under an algorithm it has no meaning for in a model's error.
 """
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 from hydra.experimental.callback import Callback
@@ -25,6 +26,20 @@ def check_job_task(config: DictConfig) -> None:
     if choices.model in METHODS and not choices.model.startswith("layers/"):
         check_algorithm_task(choices.algorithm, choices.task)
     check_task_config(choices.task, OmegaConf.to_container(config.task, resolve=True))
+    check_save_folder(config.experiment.get("save_folder"))
+
+
+def check_save_folder(save_folder) -> None:
+    """Refuses an ``experiment.save_folder`` that is not a folder: BenchMARL makes the run's
+    folder inside it without its parents, in a bare ``FileNotFoundError``."""
+    if save_folder is None:
+        return
+    path = Path(str(save_folder)).expanduser()
+    if not path.is_dir():
+        what = "is a file" if path.exists() else "does not exist"
+        raise ValueError(
+            f"experiment.save_folder={save_folder} {what}: BenchMARL makes each run's folder inside it, not the "
+            f"folder itself. Create it first (mkdir -p {save_folder}), or leave it unset (the Hydra job's folder).")
 
 
 class TaskConfigCheck(Callback):

@@ -102,6 +102,7 @@ BAD_OVERRIDES = {
     "a target update past 1": (["experiment.polyak_tau=2"], r"experiment.polyak_tau=2.0: must be a number in \(0, 1\]"),
     "no evaluation interval": (["experiment.evaluation_interval=0"], r"experiment.evaluation_interval=0: must be a whole number >= 1"),
     "a restore file that is not there": (["experiment.restore_file=/nowhere/checkpoint_600.pt"], r"experiment.restore_file=/nowhere/checkpoint_600.pt: no such file\. Point it at a checkpoints/checkpoint_<frames>.pt"),
+    "a save folder that is not there": (["experiment.save_folder=/nowhere/runs"], r"experiment.save_folder=/nowhere/runs does not exist: BenchMARL makes each run's folder inside it.*mkdir -p /nowhere/runs"),
     "a negative SAC temperature": (["algorithm=isac", "algorithm.alpha_init=-1"], r"algorithm.alpha_init=-1.0: must be a number > 0; e.g. algorithm.alpha_init=1.0\."),
     "a mixer of no width": (["algorithm=qmix", "experiment.prefer_continuous_actions=false", "algorithm.mixing_embed_dim=0"], r"algorithm.mixing_embed_dim=0: must be a whole number >= 1; e.g. algorithm.mixing_embed_dim=32\."),
     "an adapter of zero units": (["model.adapter_num_cells=[0]"], r"model.adapter_num_cells=\[0\]: must be a list of whole numbers >= 1; e.g. model.adapter_num_cells=\[64\]\."),
@@ -273,10 +274,44 @@ def _without_record(tmp_path, checkpoint):
     return copy
 
 
-def test_a_users_own_solo_run_without_a_record_is_accepted(tmp_path):
+def test_a_users_own_solo_run_without_a_record_is_accepted(tmp_path, capsys):
     checkpoint = _without_record(tmp_path, solo_run(tmp_path).checkpoint())
     experiment = experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.checkpoint={checkpoint}"))
     assert experiment.model_config.checkpoint == str(checkpoint)
+    assert (f"solo checkpoint {checkpoint} has no record of this package's (run.json): checked for its agents and "
+            "algorithm family and, when loaded, its tensors' shapes; the task and task settings it was trained on "
+            "cannot be checked") in capsys.readouterr().out
+
+
+def _users_solo_run(tmp_path, *overrides, algorithm="ippo"):
+    """The checkpoint of a user's own one-agent BenchMARL run of Navigation (no record)."""
+    experiment = experiment_from_overrides([f"algorithm={algorithm}", "model=layers/mlp", "task=vmas/navigation", "experiment=ci",
+                                            f"experiment.save_folder={tmp_path}", "task.n_agents=1",
+                                            "experiment.checkpoint_at_end=true", *overrides])
+    experiment.run()
+    (checkpoint,) = tmp_path.rglob("checkpoint_*.pt")
+    return checkpoint
+
+
+def test_a_solo_policy_of_another_action_type_names_the_setting(tmp_path):
+    checkpoint = _users_solo_run(tmp_path, "experiment.prefer_continuous_actions=false")  # 9 logits
+    with pytest.raises(CheckpointError, match=r"of the solo actor in .* is \(9, 256\): the checkpoint's network outputs 9 "
+                                              r"numbers per agent, this run's 4: another action type.*experiment.prefer_continuous_actions"):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.checkpoint={checkpoint}"))
+
+
+def test_a_q_network_given_as_the_critic_names_the_setting_and_its_family(tmp_path):
+    checkpoint = _users_solo_run(tmp_path, algorithm="iql")
+    with pytest.raises(CheckpointError, match=r"was written by a Q-learning \(IQL, VDN, QMIX: the policy is a Q-network.*"
+                                              r"reads a PPO .*Point critic_model.checkpoint at a checkpoint"):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"critic_model.checkpoint={checkpoint}"))
+
+
+def test_a_solo_network_of_another_width_names_the_backbone(tmp_path):
+    checkpoint = _users_solo_run(tmp_path, "model.num_cells=[128, 128]")
+    with pytest.raises(CheckpointError, match=r"the checkpoint's network has hidden widths \[128, 128\], this run's \[256, 256\]\. "
+                                              r"Set model.backbone \(its num_cells\) to the checkpoint's architecture"):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.checkpoint={checkpoint}"))
 
 
 def test_an_empty_solo_checkpoint_override_means_train(tmp_path):

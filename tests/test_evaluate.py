@@ -7,7 +7,7 @@ import sys
 import pytest
 import torch
 
-from benchmarl_mates.checkpoints import load_checkpoint
+from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
 from benchmarl_mates.compose import experiment_from_overrides
 from benchmarl_mates.evaluate import (
     evaluate_team_sizes, latest_checkpoint, load_policy, main, run_overrides,
@@ -68,6 +68,22 @@ def test_a_centralised_critic_or_mixer_stays_behind_at_other_team_sizes(tmp_path
     loaded = experiment.losses["agents"].state_dict()
     shared = [k for k, v in saved.items() if k.startswith(policy) and isinstance(v, torch.Tensor)]
     assert shared and all(torch.equal(loaded[k], saved[k]) for k in shared)
+    # the policy alone loads only for a shape the team size changed, not for any fault: a
+    # checkpoint missing a critic tensor is refused (TensorDictParams would keep random values)
+    state = torch.load(checkpoint, weights_only=True)  # a copy: load_checkpoint's is shared
+    critic_key = next(k for k, v in state["loss_agents"].items() if not k.startswith(policy) and isinstance(v, torch.Tensor)
+                      and v.dim() > 0)
+    del state["loss_agents"][critic_key]
+    damaged = tmp_path / "damaged" / "checkpoint_0.pt"
+    damaged.parent.mkdir()
+    torch.save(state, damaged)
+    with pytest.raises(CheckpointError, match=rf"does not hold this method's networks for group 'agents' \(missing \['{critic_key}'\]"):
+        load_policy(experiment, damaged)
+    state = torch.load(checkpoint, weights_only=True)  # a policy tensor of another shape: no team size explains it
+    state["loss_agents"][shared[0]] = torch.zeros(3)
+    torch.save(state, damaged)
+    with pytest.raises(CheckpointError, match="does not load into this method at 5 agents"):
+        load_policy(experiment, damaged)
     main([str(run), "--n-agents", "2", "5", "--episodes", "2"])
     (out,) = run.glob("*/team_sizes")
     assert sorted(json.loads((out / "team_sizes.json").read_text())["metrics"]) == ["2", "5"]

@@ -18,7 +18,7 @@ from torch import nn
 from benchmarl.models import model_config_registry
 from benchmarl.models.common import Model, ModelConfig, parse_model_config
 
-from benchmarl_mates.checkpoints import CheckpointError, copy_tensors, critic_kind, network_state
+from benchmarl_mates.checkpoints import CheckpointError, copy_tensors, FAMILY_NAMES, loss_family, network_state
 from benchmarl_mates.models.roles import apply_roles, FINETUNED, FROZEN, NETWORK, RoleModel, SoloBackedConfig, VALUE_HEAD
 from benchmarl_mates.models.solo_view import key_name, solo_view_for
 from benchmarl_mates.option_checks import check_options
@@ -142,13 +142,14 @@ class SoloNetwork(RoleModel, Model):
 
     def _check_critic_kind(self) -> None:
         q_network = any(key[-1] == "action" for key in self.in_keys if isinstance(key, tuple))
-        held = critic_kind(self.checkpoint, self.agent_group)
-        if q_network != (held == "qvalue"):
+        family = loss_family(self.checkpoint, self.agent_group)
+        if family == "q" or q_network != (family in ("sac", "ddpg")):
+            held = "no critic (its policy is the Q-network)" if family == "q" else (
+                "Q-networks" if family in ("sac", "ddpg") else "a state-value network")
             raise CheckpointError(
-                f"The solo critic in {self.checkpoint} is "
-                f"{'Q-networks (SAC- or DDPG-style, e.g. ISAC, IDDPG)' if held == 'qvalue' else 'a state-value network (PPO-style, e.g. IPPO)'}"
-                f", but this run's critic is {'a Q-network' if q_network else 'a state-value network'}: "
-                "train the solo phase with this run's algorithm (leave solo.checkpoint unset)."
+                f"The solo critic in {self.checkpoint}: the checkpoint was written by a {FAMILY_NAMES[family]} loss and "
+                f"holds {held}, but this run's critic is {'a Q-network' if q_network else 'a state-value network'}: "
+                "train the solo phase with this run's algorithm (leave solo.checkpoint and critic_model.checkpoint unset)."
             )
 
     def solo_networks(self) -> List[Tuple[str, "SoloNetwork"]]:

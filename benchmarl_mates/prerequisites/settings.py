@@ -210,6 +210,9 @@ def check_prerequisite_checkpoint(
                 )
         _check_family(checkpoint, groups, family, kind, fix)
         _check_q_networks(checkpoint, groups, q_networks, kind, fix)
+        print(f"[benchmarl-mates] {kind} checkpoint {checkpoint} has no record of this package's (run.json): checked "
+              f"for its agents and algorithm family and, when loaded, its tensors' shapes; the task and task settings "
+              f"it was trained on cannot be checked", flush=True)
         return
     held = record.get("key", {}).get("kind")
     if held is not None and held != kind:
