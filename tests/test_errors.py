@@ -817,3 +817,24 @@ def test_retraining_the_solo_phase_leaves_the_runs_built_on_the_earlier_one_eval
     overrides, config_name = run_overrides(experiment)
     results = evaluate_team_sizes(overrides, latest_checkpoint(experiment), [2], 2, seed=1000, config_name=config_name)
     assert results["metrics"][2]["completion"]["n"] == 2
+
+
+def test_the_solo_cache_key_is_what_decides_the_solo_policy(tmp_path):
+    # one training under one key: what changes nothing with one agent, or under an algorithm
+    # of one action type, is written as what the run does; what changes the policy still splits
+    import dataclasses
+
+    def key(run, **experiment):
+        return dataclasses.replace(run, experiment_config=dataclasses.replace(run.experiment_config, **experiment)).key()
+
+    ippo, iql = solo_run(tmp_path), solo_run(tmp_path, algorithm="iql")
+    assert key(ippo, share_policy_params=False) == key(ippo, share_policy_params=True)
+    assert key(iql, prefer_continuous_actions=True) == key(iql, prefer_continuous_actions=False)  # IQL acts discrete
+    assert key(ippo, prefer_continuous_actions=True) != key(ippo, prefer_continuous_actions=False)
+    assert key(ippo, lr=1e-3) != key(ippo, lr=5e-5)
+    # the evaluations matter only where they pick the checkpoint (solo.select=best)
+    assert key(ippo, evaluation_interval=1200) == key(ippo, evaluation_interval=600)
+    best = dataclasses.replace(ippo, select="best")
+    assert key(best, evaluation_interval=1200) != key(best, evaluation_interval=600)
+    critic = dataclasses.replace(ippo, algorithm_config=dataclasses.replace(ippo.algorithm_config, share_param_critic=False))
+    assert critic.key() == ippo.key()

@@ -140,18 +140,38 @@ class PrerequisiteRun:
         trained_frames(self.experiment_config, self.algorithm_config.on_policy(), f"{self.kind}.experiment",
                        f"The {self.kind} run")
 
+    def continuous_actions(self) -> bool:
+        """The action type the run acts in, by BenchMARL's rule (``Experiment._set_action_type``):
+        ``prefer_continuous_actions`` decides only where the task and the algorithm have both."""
+        task, algorithm = task_config_registry[self.task_name].get_task(self.task_config), self.algorithm_config
+        continuous = task.supports_continuous_actions() and algorithm.supports_continuous_actions()
+        discrete = task.supports_discrete_actions() and algorithm.supports_discrete_actions()
+        if continuous and discrete:
+            return bool(self.experiment_config.prefer_continuous_actions)
+        return continuous or (not discrete and bool(self.experiment_config.prefer_continuous_actions))
+
     def key_fields(self) -> Dict[str, Any]:
+        """What decides the run's weights. Written as what the run does: the action type it acts
+        in (``prefer_continuous_actions`` under an algorithm or task of one type decides
+        nothing); for a solo run, parameter sharing as true (one agent: one network either way,
+        of the same shapes), so that equal runs share one entry."""
         experiment = {
             k: "cpu" if k in DEVICE_FIELDS else v
             for k, v in dataclasses.asdict(self.experiment_config).items()
             if k not in _NOT_IN_KEY
         }
+        experiment["prefer_continuous_actions"] = self.continuous_actions()
+        algorithm_config = algorithm_fields(self.algorithm_config)
+        if self.kind == "solo":
+            experiment["share_policy_params"] = True
+            if "share_param_critic" in algorithm_config:
+                algorithm_config["share_param_critic"] = True
         fields = {
             "kind": self.kind,
             "task": self.task_name,
             "task_config": self.task_config,
             "algorithm": algorithm_name(self.algorithm_config),
-            "algorithm_config": algorithm_fields(self.algorithm_config),
+            "algorithm_config": algorithm_config,
             "actor": self.actor,
             "critic": self.critic,
             "experiment": experiment,
