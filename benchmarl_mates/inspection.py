@@ -15,8 +15,8 @@ reads the nearest other agent's distance from N_i (the task profile's ``inspecti
 
 Written to ``<out>`` (default ``<experiment folder>/inspection``): ``inspection.csv`` (per
 distance bin: mean, 95% CI and n of ``|C(o) - o|`` per feature group, of the difference
-of the two actions, and, where the task has a goal, of each action's component towards
-it), ``inspection.png``; for image observations (POGEMA) also ``channels.png``, each
+of the two actions, and, where the task has a goal and the actions are continuous, of each
+action's component towards it), ``inspection.png``; for image observations (POGEMA) also ``channels.png``, each
 channel before and after the adapter in the states with the closest neighbour.
 """
 from __future__ import annotations
@@ -121,7 +121,10 @@ def compare(experiment: Experiment, observations: torch.Tensor) -> Dict[str, tor
         out["action difference |a_MATES - a_solo|"] = (mates - solo).norm(dim=-1)
     else:
         out["action changed (share of states)"] = (mates != solo).float()
-    if view.goal is not None:
+    if view.goal is not None and not experiment.continuous_actions:
+        print("[benchmarl-mates] inspection: discrete actions are indices, not directions, so the goal components "
+              "are not drawn; the share of states whose action the adapter changed is", flush=True)
+    elif view.goal is not None:
         direction = view.goal(observations)
         direction = direction / direction.norm(dim=-1, keepdim=True).clamp_min(1e-9)
         out["towards the goal, MATES pi_solo(C(o))"] = (mates * direction).sum(-1)

@@ -91,3 +91,18 @@ def test_navigation_goal_direction_points_from_the_agent_to_its_goal():
     towards = profile_of("vmas/navigation").inspection.goal(observations)
     for i, agent in enumerate(env.agents):
         assert torch.allclose(towards[:, i], agent.goal.state.pos - agent.state.pos, atol=1e-5)
+
+
+def test_a_discrete_q_value_run_is_pictured_without_goal_components(tmp_path, capsys):
+    # QMIX acts in action indices: whether the adapter changed the action is shown, the goal
+    # components (which need a direction) are left out, and the line says so
+    from benchmarl_mates.compose import experiment_from_overrides
+    from benchmarl_mates.inspection import compare, held_out_states
+
+    overrides = ci_overrides(tmp_path, "mates", "vmas/navigation", "experiment.prefer_continuous_actions=false")
+    overrides[0] = "algorithm=qmix"
+    experiment = experiment_from_overrides(overrides)
+    compared = compare(experiment, held_out_states(experiment, episodes=2, seed=1000))
+    assert set(compared) == {"distance", "|C(o) - o|, own state", "|C(o) - o|, goal", "|C(o) - o|, N_i",
+                             "action changed (share of states)"}
+    assert "discrete actions are indices, not directions, so the goal components are not drawn" in capsys.readouterr().out
