@@ -19,7 +19,7 @@ def register() -> None:
     from benchmarl_mates.models.critic_mlp import CriticMlpConfig
     from benchmarl_mates.tasks.plugins import load_task_plugins
     from benchmarl_mates.tasks.pogema.task import PogemaLifelongTaskConfig, PogemaTask
-    from benchmarl_mates.tasks.registry import DEFAULTS, PROFILES
+    from benchmarl_mates.tasks.registry import DEFAULTS, PROFILES, SHIPPED_TASKS
     from benchmarl_mates.tasks.vmas import DiscoveryLidarTaskConfig, MatesVmasTask
 
     model_config_registry.update({c.registry_name: c for c in package_model_configs()})
@@ -42,9 +42,11 @@ def register() -> None:
     store.store(name="pogema_lifelong_config", group="task", node=PogemaLifelongTaskConfig)
     store.store(name="mates_run_schema", node=RunSchema, package="_global_")
     # a user's own tasks, from their packages' benchmarl_mates.tasks entry points
-    for plugin in load_task_plugins(task_config_registry):
-        task_config_registry[plugin.name] = plugin.task
+    for plugin in load_task_plugins(task_config_registry, shipped=SHIPPED_TASKS):
         PROFILES[plugin.name] = plugin.profile
+        if plugin.extends:  # BenchMARL's task and yaml, with a profile
+            continue
+        task_config_registry[plugin.name] = plugin.task
         DEFAULTS[plugin.name] = dict(plugin.defaults)
         environment, task = plugin.name.split("/")
         store.store(name=task, group=f"task/{environment}", node=dict(plugin.defaults))

@@ -14,19 +14,28 @@ PROFILES: Dict[str, TaskProfile] = {
     "pogema/lifelong": LIFELONG_PROFILE,
 }
 
+#: the tasks this package ships (a plugin cannot replace their profiles)
+SHIPPED_TASKS = frozenset(PROFILES)
+
 #: Why a near miss has no profile, and what to use instead.
 HINTS: Dict[str, str] = {"vmas/discovery": DISCOVERY_HINT}
 
 
 def profile_of(name: str) -> TaskProfile:
     """The profile of task ``name``; a task without one stops here with the fix."""
+    if name not in PROFILES:  # a plugin imported before this package registers now
+        from benchmarl_mates import register
+
+        register()
     if name in PROFILES:
         return PROFILES[name]
     raise ValueError(
         f"Task '{name}' has no single-agent counterpart in benchmarl_mates (known: "
-        f"{sorted(PROFILES)}). {HINTS.get(name, '')} Otherwise train a solo policy on your "
-        "own single-agent version and pass its checkpoint as solo.checkpoint=<path> "
-        "(and its network as model.backbone)."
+        f"{sorted(PROFILES)}). {HINTS.get(name, '')} To give it one, declare a MatesTask with its "
+        "TaskProfile in your own package's benchmarl_mates.tasks entry points (README: 'MATES on your own "
+        "task'; extends=True for a task BenchMARL has), and check it with python -m benchmarl_mates.check "
+        f"task={name}. Otherwise train a solo policy on your own single-agent version and pass its "
+        "checkpoint as solo.checkpoint=<path> (and its network as model.backbone)."
     )
 
 
