@@ -101,6 +101,11 @@ def test_a_counterpart_whose_neighbour_view_changes_is_refused(tmp_path, monkeyp
     from benchmarl_mates.tasks import vmas
 
     experiment = _build(tmp_path, "solo", "ippo", "vmas/navigation")
+    # one position off: N_i taken to start at the relative goal's second number, which the agent's own task moves
+    monkeypatch.setattr(vmas, "_trailing", lambda shape, start: torch.arange(shape[-1]) >= start - 1)
+    with pytest.raises(ValueError, match=r"counterpart's N_i is not constant over 100-step episodes \(it changes at 1 of "
+                                         r"its 13 positions: 5\).* model=solo_visible"):
+        read_solo_view(experiment.task, "agents", "observation", (18,), True)
     monkeypatch.setattr(vmas, "_trailing", lambda shape, start: torch.ones(shape, dtype=torch.bool))
-    with pytest.raises(ValueError, match="counterpart's N_i is not constant .* model=solo_visible"):
+    with pytest.raises(ValueError, match=r"TaskProfile.neighbours marks every feature as N_i, so the solo policy would read nothing"):
         read_solo_view(experiment.task, "agents", "observation", (18,), True)

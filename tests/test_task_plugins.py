@@ -193,3 +193,18 @@ def test_the_example_plugin_imported_before_this_package_works(user_site):
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     assert done.stdout.strip().splitlines()[-1] == "steps_to_complete"
+
+
+def test_the_check_command_passes_the_example_plugin_and_names_a_broken_counterpart(tmp_path, user_site):
+    env = {**os.environ, "PYTHONPATH": str(user_site)}
+
+    def check(task):
+        return subprocess.run([sys.executable, "-m", "benchmarl_mates.check", f"task={task}", "task.n_agents=4"],
+                              cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+
+    done = check("vmas/crowded_navigation")
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "[check]   N_i          12  6-17" in done.stdout and "all checks passed" in done.stdout
+    broken = check("vmas/narrow_navigation")
+    assert broken.returncode == 1
+    assert "problem: vmas/narrow_navigation's single-agent counterpart (its TaskProfile.counterpart) breaks" in broken.stderr

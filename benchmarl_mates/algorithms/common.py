@@ -41,6 +41,7 @@ from benchmarl_mates.prerequisites.run import algorithm_fields, algorithm_name, 
 from benchmarl_mates.prerequisites.settings import preserved_random_state, resolve_checkpoint, RunSettings
 from benchmarl_mates.prerequisites.solo import solo_phase
 from benchmarl_mates.tasks.counterpart import check_counterpart
+from benchmarl_mates.tasks.neighbours import neighbour_mask
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import check_algorithm_task, PROFILES, profile_of
 from benchmarl_mates.tasks.solo_view import read_solo_view
@@ -158,6 +159,7 @@ class MatesAlgorithm:
         if (loading or viewing) and task in PROFILES:  # the solo phase and the solo view read it
             check_counterpart(self.experiment.task, self.group_map, self.observation_spec, self.action_spec,
                               self.experiment.continuous_actions)
+            self._check_neighbours(task)
         if viewing:
             view = self.solo_view(task)
             for config in viewing:
@@ -175,6 +177,17 @@ class MatesAlgorithm:
                 for config in unset:
                     config.checkpoint = checkpoint
                 self.record_prerequisite("solo", checkpoint)
+
+    def _check_neighbours(self, task: str) -> None:
+        """The profile's N_i mask of each group's observation: a bool tensor of its shape,
+        neither empty nor everything (``tasks/neighbours.py``; the solo view checks more)."""
+        profile = profile_of(task)
+        if profile.neighbours is None:
+            return
+        for group in self.group_map:
+            if (group, "observation") in self.observation_spec.keys(True, True):
+                shape = self.observation_spec[group, "observation"].shape[1:]
+                neighbour_mask(profile, self.experiment.task.config, shape, f"{task} ({group}/observation)")
 
     def solo_view(self, task: str) -> Dict:
         """Where N_i is in the observation and what the task's single-agent counterpart

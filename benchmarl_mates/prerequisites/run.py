@@ -31,6 +31,7 @@ from benchmarl_mates.prerequisites.cache import (
     CACHE_VARIABLE, CacheEntry, check_cache_dir, default_cache_dir, is_out_of_space, saved_bytes,
 )
 from benchmarl_mates.prerequisites.selection import BestEvaluationCheckpoint, check_selection
+from benchmarl_mates.tasks.profile import acts_continuous
 
 #: Experiment fields that change where and how a run is logged, not its weights.
 _NOT_IN_KEY = {
@@ -141,14 +142,9 @@ class PrerequisiteRun:
                        f"The {self.kind} run")
 
     def continuous_actions(self) -> bool:
-        """The action type the run acts in, by BenchMARL's rule (``Experiment._set_action_type``):
-        ``prefer_continuous_actions`` decides only where the task and the algorithm have both."""
-        task, algorithm = task_config_registry[self.task_name].get_task(self.task_config), self.algorithm_config
-        continuous = task.supports_continuous_actions() and algorithm.supports_continuous_actions()
-        discrete = task.supports_discrete_actions() and algorithm.supports_discrete_actions()
-        if continuous and discrete:
-            return bool(self.experiment_config.prefer_continuous_actions)
-        return continuous or (not discrete and bool(self.experiment_config.prefer_continuous_actions))
+        """The action type the run acts in (``tasks.profile.acts_continuous``)."""
+        return acts_continuous(task_config_registry[self.task_name].get_task(self.task_config), self.algorithm_config,
+                               self.experiment_config.prefer_continuous_actions)
 
     def key_fields(self) -> Dict[str, Any]:
         """What decides the run's weights. Written as what the run does: the action type it acts

@@ -96,3 +96,14 @@ def task_name(task: TaskClass) -> str:
     """BenchMARL's registry name ("env/task") of a built task."""
     return f"{task.env_name()}/{task.name.lower()}"
 
+
+
+def acts_continuous(task: TaskClass, algorithm_config, prefer_continuous: bool) -> bool:
+    """The action type a run of ``algorithm_config`` on the built ``task`` acts in, by
+    BenchMARL's rule (``Experiment._set_action_type``): ``prefer_continuous_actions`` decides
+    only where both have both types."""
+    continuous = task.supports_continuous_actions() and algorithm_config.supports_continuous_actions()
+    discrete = task.supports_discrete_actions() and algorithm_config.supports_discrete_actions()
+    if continuous and discrete:
+        return bool(prefer_continuous)
+    return continuous or (not discrete and bool(prefer_continuous))

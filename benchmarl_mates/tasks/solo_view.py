@@ -11,39 +11,22 @@ from __future__ import annotations
 from typing import Any, Dict, Sequence
 
 import torch
-from torchrl.envs import EnvBase
 
 from benchmarl.environments.common import TaskClass
 
 from benchmarl_mates.tasks.counterpart import counterpart_task
+from benchmarl_mates.tasks.neighbours import (
+    CHECK_ENVS, check_constant_in_counterpart, check_steps, neighbour_mask, observed,
+)
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import profile_of
-
-#: steps rolled out (random actions) in the counterpart to check that N_i's value is constant
-CHECK_STEPS = 5
-CHECK_ENVS = 2
-
-
-def _constant_value(env: EnvBase, key: Sequence[str], neighbours: torch.Tensor, where: str) -> torch.Tensor:
-    rollout = env.rollout(CHECK_STEPS, break_when_any_done=False)
-    seen = torch.cat([rollout.get(tuple(key)), rollout.get(("next", *key))], dim=-len(neighbours.shape) - 2)
-    seen = seen.reshape(-1, *neighbours.shape)
-    first = seen[0]
-    varies = ((seen != first) & neighbours).any(0)
-    if varies.any():
-        raise ValueError(
-            f"{where}: the single-agent counterpart's N_i is not constant (it changes at "
-            f"{int(varies.sum())} of its {int(neighbours.sum())} positions), so there is no "
-            "empty neighbour view to show the solo network. Use model=solo_visible and "
-            "model.adapter_init=identity, or fix the task profile's neighbours."
-        )
-    return torch.where(neighbours, first, torch.zeros_like(first))
 
 
 def read_solo_view(task: TaskClass, group: str, key: str, shape: Sequence[int], continuous_actions: bool) -> Dict[str, Any]:
     """``{"neighbours": bool list, "fill": float list}`` (nested, the per-agent shape of
-    ``(group, key)``) for the multi-agent ``task``: N_i's positions from its profile, their
-    value from its counterpart (checked constant over a short random rollout)."""
+    ``(group, key)``) for the multi-agent ``task``: N_i's positions from its profile (checked,
+    ``tasks/neighbours.py``), their value from its counterpart (checked constant over an
+    episode of random actions in each of two environments)."""
     name = task_name(task)
     profile = profile_of(name)
     where = f"{name} ({group}/{key})"
@@ -52,12 +35,14 @@ def read_solo_view(task: TaskClass, group: str, key: str, shape: Sequence[int], 
             f"{where}: the task profile does not say where N_i is in the observation, so "
             "no solo view can be made. Use model=solo_visible and model.adapter_init=identity."
         )
-    neighbours = profile.neighbours(dict(task.config), tuple(shape))
-    env = counterpart_task(task).get_env_fun(
-        num_envs=CHECK_ENVS, continuous_actions=continuous_actions, seed=0, device="cpu"
-    )()
+    neighbours = neighbour_mask(profile, task.config, shape, where)
+    counterpart = counterpart_task(task)
+    env = counterpart.get_env_fun(num_envs=CHECK_ENVS, continuous_actions=continuous_actions, seed=0, device="cpu")()
     try:
-        fill = _constant_value(env, (group, key), neighbours, where)
+        steps = check_steps(counterpart.max_steps(env))
+        seen = observed(env, (group, key), shape, steps)
     finally:
         env.close()
+    check_constant_in_counterpart(seen, neighbours, where, steps)
+    fill = torch.where(neighbours, seen[0], torch.zeros_like(seen[0]))
     return {"neighbours": neighbours.tolist(), "fill": fill.float().tolist()}

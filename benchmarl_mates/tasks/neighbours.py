@@ -1,0 +1,95 @@
+"""N_i, where a task's profile says it sits in the per-agent observation, checked for what it
+must be: a bool mask of the observation's shape (``TaskProfile.neighbours``), neither empty
+(the adapter could learn nothing of the team) nor the whole observation (the solo policy
+would read nothing of its own), constant in the single-agent counterpart over whole episodes
+(nothing of the agent's own task inside it), and what moves where in a random rollout.
+"""
+from __future__ import annotations
+
+from typing import Any, Dict, List, Sequence, Tuple
+
+import torch
+from torchrl.envs import EnvBase
+
+from benchmarl_mates.tasks.profile import TaskProfile
+
+#: a random rollout's length for the checks: the task's episode, at most this many steps
+MAX_CHECK_STEPS = 500
+#: environments rolled out side by side for the checks
+CHECK_ENVS = 2
+
+
+def neighbour_mask(profile: TaskProfile, config: Dict[str, Any], shape: Sequence[int], where: str) -> torch.Tensor:
+    """``profile.neighbours(config, shape)``, refused unless a bool tensor of ``shape`` that is
+    neither empty nor everything; ``where`` (task and key) starts each error."""
+    shape = tuple(shape)
+    mask = profile.neighbours(dict(config), shape)
+    fix = "fix the profile's neighbours (TaskProfile.neighbours)"
+    if not isinstance(mask, torch.Tensor) or mask.dtype != torch.bool:
+        raise ValueError(f"{where}: TaskProfile.neighbours gave {type(mask).__name__}"
+                         f"{'' if not isinstance(mask, torch.Tensor) else f' of {mask.dtype}'}, not a bool tensor: {fix}.")
+    if tuple(mask.shape) != shape:
+        raise ValueError(f"{where}: TaskProfile.neighbours gave a mask of shape {list(mask.shape)}, the per-agent "
+                         f"observation has {list(shape)}: {fix} (it gets the task config and this shape).")
+    if not mask.any():
+        raise ValueError(f"{where}: TaskProfile.neighbours marks no feature as N_i, so the adapter could learn nothing "
+                         f"of the team: {fix}, or, where the observation holds nothing of other agents, the task has no "
+                         "multi-agent information for MATES to add.")
+    if mask.all():
+        raise ValueError(f"{where}: TaskProfile.neighbours marks every feature as N_i, so the solo policy would read "
+                         f"nothing of its own (o_i is empty): {fix}.")
+    return mask
+
+
+def check_steps(max_steps: int) -> int:
+    """The steps of a check's rollout: one episode of ``max_steps``, within :data:`MAX_CHECK_STEPS`."""
+    return max(1, min(int(max_steps), MAX_CHECK_STEPS))
+
+
+@torch.no_grad()
+def observed(env: EnvBase, key: Tuple[str, ...], shape: Sequence[int], steps: int) -> torch.Tensor:
+    """The observations ``key`` (per-agent ``shape``) of a rollout of ``steps`` random steps,
+    every env, step and agent, as ``(samples, *shape)``."""
+    rollout = env.rollout(steps, break_when_any_done=False)
+    seen = torch.cat([rollout.get(key), rollout.get(("next", *key))], dim=0)
+    return seen.reshape(-1, *shape)
+
+
+def moved(seen: torch.Tensor) -> torch.Tensor:
+    """Per position of the per-agent shape: whether it took more than one value in ``seen``."""
+    return (seen != seen[:1]).any(0)
+
+
+def check_constant_in_counterpart(seen: torch.Tensor, mask: torch.Tensor, where: str, steps: int) -> None:
+    """Refuses N_i positions that change in the counterpart's observations ``seen``."""
+    varies = moved(seen) & mask
+    if varies.any():
+        positions = ", ".join(index_ranges(varies))
+        raise ValueError(
+            f"{where}: the single-agent counterpart's N_i is not constant over {steps}-step episodes (it changes at "
+            f"{int(varies.sum())} of its {int(mask.sum())} positions: {positions}), so those features are the "
+            "agent's own, not the team's, or the counterpart is not alone. Fix the profile's neighbours "
+            "(TaskProfile.neighbours) or its counterpart; without an empty neighbour view, model=solo_visible "
+            "and model.adapter_init=identity still run.")
+
+
+def index_ranges(mask: torch.Tensor) -> List[str]:
+    """The positions of ``mask`` (any shape) as ranges: ``["0-5", "18"]`` (flat), or for a
+    mask of more dims per leading index: ``["channel 1: all 121"]``."""
+    if mask.dim() > 1:
+        out = []
+        for index, part in enumerate(mask):
+            if part.any():
+                count = int(part.sum())
+                out.append(f"channel {index}: {'all ' if bool(part.all()) else ''}{count}"
+                           f"{'' if bool(part.all()) else f' of {part.numel()}'}")
+        return out
+    flat = mask.nonzero().flatten().tolist()
+    ranges, start = [], None
+    for i, index in enumerate(flat):
+        if start is None:
+            start = index
+        if i + 1 == len(flat) or flat[i + 1] != index + 1:
+            ranges.append(str(start) if start == index else f"{start}-{index}")
+            start = None
+    return ranges

@@ -1,0 +1,68 @@
+"""``python -m benchmarl_mates.check``: every shipped task passes, without training, and a
+task or profile that cannot work is named with the field that fixes it."""
+import pytest
+import torch
+
+from benchmarl_mates.check import main
+
+
+@pytest.mark.parametrize("task, split", [
+    ("vmas/navigation", ["o_i           6  0-5", "N_i          12  6-17"]),
+    ("vmas/discovery_lidar", ["o_i          19  0-18", "N_i          12  19-30"]),
+    ("pogema/lifelong", ["o_i         121  channel 0: all 121", "N_i         121  channel 1: all 121"]),
+])
+def test_every_shipped_task_passes_the_check_and_shows_its_feature_split(tmp_path, capsys, task, split):
+    assert main([f"task={task}"]) == 0
+    out = capsys.readouterr().out
+    assert all(f"[check]   {row}" in out for row in split), out
+    assert "counterpart (TaskProfile.counterpart): one agent" in out and ": ok" in out
+    assert "all checks passed: MATES can run on this task" in out
+    assert not list(tmp_path.rglob("*.pt"))
+
+
+def test_the_check_takes_the_runs_overrides(capsys):
+    assert main(["task=vmas/navigation", "algorithm=iql", "task.n_agents=5"]) == 0
+    out = capsys.readouterr().out
+    assert "task=vmas/navigation under algorithm=iql: discrete actions, team of 5 (task.n_agents)" in out
+
+
+@pytest.mark.parametrize("overrides, mask, message", [
+    (["task=vmas/balance"], None, r"problem: Task 'vmas/balance' has no single-agent counterpart .* benchmarl_mates.tasks "
+                                  r"entry points .* python -m benchmarl_mates.check task=vmas/balance"),
+    (["task=vmas/navigation", "task.n_agents=0"], None, r"problem: task.n_agents=0: vmas/navigation needs at least one agent"),
+    (["task=vmas/navigation", "algorithm=qmix", "model=mates_nh"], None, r"problem: model=mates_nh does not run under algorithm=qmix"),
+    (["task=vmas/navigation"], lambda shape: torch.ones(12, dtype=torch.bool),
+     r"problem: vmas/navigation \(agents/observation\): TaskProfile.neighbours gave a mask of shape \[12\], the per-agent observation has \[18\]"),
+    (["task=vmas/navigation"], lambda shape: torch.zeros(shape, dtype=torch.bool),
+     r"TaskProfile.neighbours marks no feature as N_i, so the adapter could learn nothing of the team"),
+    (["task=vmas/navigation"], lambda shape: torch.arange(shape[-1]) >= 5,  # one off: the goal's second number
+     r"counterpart's N_i is not constant over 100-step episodes \(it changes at 1 of its 13 positions: 5\)"),
+    (["task=vmas/navigation"], lambda shape: (torch.arange(shape[-1]) < 2) | (torch.arange(shape[-1]) > 16),  # position only
+     r"counterpart's N_i is not constant"),
+])
+def test_the_check_names_each_problem_with_its_field(monkeypatch, capsys, overrides, mask, message):
+    import re
+
+    from benchmarl_mates.tasks import vmas
+
+    if mask is not None:
+        monkeypatch.setattr(vmas, "_trailing", lambda shape, start: mask(shape))
+    assert main(overrides) == 1
+    err = capsys.readouterr().err
+    assert re.search(message, err), err
+    assert "all checks passed" not in err
+
+
+def test_the_same_mask_checks_stop_a_run_before_it_trains(tmp_path, monkeypatch):
+    from benchmarl_mates.compose import experiment_from_overrides
+    from benchmarl_mates.tasks import vmas
+    from conftest import ci_overrides
+
+    monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(vmas, "_trailing", lambda shape, start: torch.zeros(12, dtype=torch.bool))
+    with pytest.raises(ValueError, match=r"TaskProfile.neighbours gave a mask of shape \[12\], the per-agent observation has \[18\]"):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation"))
+    monkeypatch.setattr(vmas, "_trailing", lambda shape, start: torch.zeros(shape, dtype=torch.bool))
+    with pytest.raises(ValueError, match=r"TaskProfile.neighbours marks no feature as N_i"):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation"))
+    assert not (tmp_path / "cache").exists() or not list((tmp_path / "cache").rglob("*.pt"))
