@@ -30,11 +30,13 @@ from typing import Dict, List, Optional, Set, Tuple
 
 
 from benchmarl.algorithms import algorithm_config_registry
+from benchmarl.models import MlpConfig
 
 from benchmarl_mates.accounting import report_parameters
 from benchmarl_mates.algorithms.learning_rates import describe, EXPERIMENT_LR, param_group, Rate
 from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.checkpoints import LOSS_FAMILIES
+from benchmarl_mates.models.external_network import EXTERNAL
 from benchmarl_mates.models.roles import apply_roles, loss_roles, SoloBackedConfig
 from benchmarl_mates.option_checks import check_algorithm, check_experiment, check_option, settings_from, trained_frames
 from benchmarl_mates.prerequisites.run import algorithm_fields, algorithm_name, spec_shapes
@@ -149,7 +151,32 @@ class MatesAlgorithm:
         configs = (self.model_config, self.critic_model_config)
         return [c for c in configs if isinstance(c, SoloBackedConfig)]
 
+    def _use_external_networks(self) -> None:
+        """``solo.policy`` (and ``solo.critic``): the solo networks are the user's own modules
+        (``models/external_network.py``); without ``solo.critic`` a solo-backed critic is
+        BenchMARL's MLP, trained from scratch, said at set-up."""
+        actor, critic = self.model_config, self.critic_model_config
+        if not isinstance(actor, SoloBackedConfig):
+            raise ValueError(f"solo.policy={self.solo.policy}: the policy of this method ({type(actor).__name__}) "
+                             "holds no solo network to take it; use a method that does (model=mates, mates_nh, solo, "
+                             "solo_visible, finetune).")
+        actor.backbone = {"name": EXTERNAL, "source": self.solo.policy, "setting": "solo.policy"}
+        if isinstance(critic, SoloBackedConfig):
+            if self.solo.critic:
+                critic.backbone = {"name": EXTERNAL, "source": self.solo.critic, "setting": "solo.critic"}
+                return
+            self.critic_model_config = MlpConfig.get_from_yaml()
+            print(f"[benchmarl-mates] solo.policy={self.solo.policy} came without a critic (solo.critic unset): the "
+                  "critic is BenchMARL's MLP (layers/mlp), trained from scratch", flush=True)
+        elif self.solo.critic:
+            which = ("centralised, BenchMARL's own from scratch" if self.facts.critic == CENTRALISED_CRITIC
+                     else "none: the policy is the Q-network")
+            raise ValueError(f"solo.critic={self.solo.critic}: under this algorithm the critic is {which}, so no "
+                             "solo critic is read; drop solo.critic.")
+
     def _prepare_models(self, task: str) -> None:
+        if self.solo.policy:
+            self._use_external_networks()
         backed = self._solo_backed()
         for config in backed:
             if config.backbone is None:

@@ -58,8 +58,10 @@ class SoloBackedConfig(PackageModelConfig):
         check_option("model.random_backbone", self.random_backbone, "bool")
 
     def needs_solo_checkpoint(self) -> bool:
-        """Whether this model loads solo weights (not so for the frozen random backbone)."""
-        return not self.random_backbone
+        """Whether this model loads solo weights (not so for the frozen random backbone, nor
+        for a solo network trained outside BenchMARL, which comes with its own)."""
+        external = isinstance(self.backbone, dict) and self.backbone.get("name") == "external_network"
+        return not self.random_backbone and not external
 
     @staticmethod
     def widens_solo_inputs() -> bool:

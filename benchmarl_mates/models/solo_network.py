@@ -45,8 +45,15 @@ def last_layer_names(names: Iterable[str]) -> List[str]:
 
 
 def head_parameter_names(module: nn.Module) -> List[str]:
-    """Names of the last layer's parameters of ``module``."""
-    return last_layer_names(name for name, _ in module.named_parameters())
+    """Names of the last layer's parameters of ``module``; one without visible parameters
+    (a TorchScript solo network) is refused: its last layer cannot train."""
+    names = [name for name, _ in module.named_parameters()]
+    if not names:
+        raise ValueError(
+            f"The solo network {getattr(module, 'source', type(module).__name__)} shows no parameters (a TorchScript "
+            "module), so its last layer (the value head MATES trains) cannot train: give it as a factory "
+            "package.module:function returning the module, or use model=mates_nh (the head stays frozen).")
+    return last_layer_names(names)
 
 
 class SoloNetwork(RoleModel, Model):
@@ -112,7 +119,7 @@ class SoloNetwork(RoleModel, Model):
         self.checkpoint = checkpoint
         if checkpoint is not None:
             self.load_solo(self.model.named_parameters(), slot=q_slot)
-        elif not random_backbone:
+        elif not random_backbone and not getattr(self.model, "carries_weights", False):
             raise ValueError(
                 f"{type(self).__name__} for group '{self.agent_group}' ({role}) has no solo "
                 "checkpoint. Set solo.checkpoint (Hydra) / checkpoint (Python) to the solo "
@@ -205,7 +212,8 @@ class FineTuned(SoloNetwork):
     widen_inputs = True
 
     def parameter_roles(self) -> Dict[str, str]:
-        role = FINETUNED if self.checkpoint is not None else NETWORK
+        trained = self.checkpoint is not None or getattr(self.model, "carries_weights", False)
+        role = FINETUNED if trained else NETWORK
         return {f"model.{name}": role for name, _ in self.model.named_parameters()}
 
 

@@ -62,6 +62,10 @@ class RunSettings:
         retrain: train the run again even if it is cached.
         select: which checkpoint the run keeps: ``last`` (BenchMARL's checkpoint at end) or
             ``best`` (of its evaluations, by mean return; ``prerequisites/selection.py``).
+        policy: ``solo`` only: a solo policy trained outside BenchMARL, a TorchScript file or
+            ``package.module:function`` (``models/external_network.py``); no solo phase runs.
+        critic: ``solo`` only, with ``policy``: its critic likewise (``None``: the critic is
+            BenchMARL's MLP, trained from scratch).
     """
 
     checkpoint: Optional[str] = None
@@ -70,10 +74,23 @@ class RunSettings:
     cache_dir: Optional[str] = None
     retrain: bool = False
     select: str = "last"
+    policy: Optional[str] = None
+    critic: Optional[str] = None
 
     def check(self, node: str) -> None:
         """Types, as ``<node>.<option>`` (``solo``, ``expert``)."""
         check_options(node, vars(self), {"retrain": "bool"})
+        check_options(node, vars(self), {"policy": "text", "critic": "text"}, optional=("policy", "critic"),
+                      examples={"policy": "my_package.policies:solo_actor", "critic": "critic.pt"})
+        if node != "solo" and (self.policy or self.critic):
+            raise ValueError(f"{node}.policy / {node}.critic: only the solo phase takes a network trained elsewhere "
+                             "(solo.policy, solo.critic).")
+        if self.critic and not self.policy:
+            raise ValueError(f"{node}.critic={self.critic} without {node}.policy: give the policy it belongs to "
+                             f"({node}.policy=...), or drop {node}.critic.")
+        if self.policy and self.checkpoint:
+            raise ValueError(f"{node}.policy and {node}.checkpoint are both set: the frozen policy comes from one of "
+                             "them; drop the other.")
         check_selection(self.select, node)
         for name in ("experiment", "algorithm"):
             if not isinstance(getattr(self, name), dict):

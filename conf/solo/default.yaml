@@ -16,3 +16,8 @@ retrain: false
 # Which checkpoint the solo phase keeps: last (BenchMARL's checkpoint at end) or best (the one of
 # its best evaluation, by mean episode return; for runs that learn and then lose it)
 select: last
+# A solo policy trained outside BenchMARL (no solo phase): a TorchScript file (torch.jit.save) or a
+# factory package.module:function returning a torch.nn.Module (README: "A frozen policy from outside BenchMARL")
+policy: null
+# Its critic likewise (a state-value or Q-network); null: BenchMARL's MLP critic, trained from scratch
+critic: null
