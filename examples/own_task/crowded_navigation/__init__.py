@@ -46,5 +46,7 @@ TASK = MatesTask(
         episode_metrics=navigation_episode,  # steps to complete, completion, collisions
         headline="steps_to_complete",
         neighbours=navigation_neighbours,  # N_i: the 12 agent-lidar rays after o_i's 6 features
+        # task.<field> checked before the env is built (rules: benchmarl_mates.option_checks.RULES)
+        fields={"max_steps": "count", "n_agents": "count", "spawn": "positive", "lidar_range": "positive"},
     ),
 )
