@@ -95,6 +95,7 @@ def test_a_plain_benchmarl_checkpoint_of_another_task_is_refused_on_its_shapes(t
     checkpoint = plain_benchmarl_checkpoint(tmp_path / "users_run", "ippo" if algorithm == "mappo" else algorithm,
                                             task="vmas/discovery")
     with pytest.raises(CheckpointError, match=r"Shape mismatch: tensor 'mlp.params.0.weight' is \(256, 18\) but tensor "
-                                              r"'.*' of the solo actor in .* is \(256, 19\).*retrain the solo phase"):
+                                              r"'.*' of the solo actor in .* is \(256, 19\): the checkpoint's network reads 19 features, this run's "
+                                              r"observation gives 18 .*Point solo.checkpoint"):
         _mates(tmp_path, algorithm, checkpoint)
     assert not list(tmp_path.glob("*/checkpoints/*.pt"))  # nothing trained

@@ -23,9 +23,7 @@ import torch
 from tensordict import TensorDictBase
 from torch import nn
 
-from benchmarl.models.common import Model
-
-from benchmarl_mates.models.package_config import PackageModelConfig
+from benchmarl.models.common import Model, ModelConfig
 
 #: the backbone name of an external network (``model.backbone={name: external_network, source: ...}``)
 EXTERNAL = "external_network"
@@ -134,11 +132,12 @@ class ExternalNetwork(Model):
 
 
 @dataclass
-class ExternalNetworkConfig(PackageModelConfig):
+class ExternalNetworkConfig(ModelConfig):
     """Config of :class:`ExternalNetwork`, the backbone ``solo.policy`` and ``solo.critic``
-    set: ``{name: external_network, source: <file or package.module:function>, setting: <its setting>}``."""
+    set: ``{name: external_network, source: <file or package.module:function>, setting: <its setting>}``.
+    Not in BenchMARL's model registry: it is no model to pick by ``model=``, only a solo
+    network (``models/solo_network.model_config_from_dict`` knows it)."""
 
-    registry_name = EXTERNAL
     source: str = MISSING
     setting: str = "model.backbone.source"
 

@@ -19,15 +19,19 @@ from benchmarl.models import model_config_registry
 from benchmarl.models.common import Model, ModelConfig, parse_model_config
 
 from benchmarl_mates.checkpoints import CheckpointError, copy_tensors, FAMILY_NAMES, loss_family, network_state
+from benchmarl_mates.models.external_network import EXTERNAL, ExternalNetworkConfig
 from benchmarl_mates.models.roles import apply_roles, FINETUNED, FROZEN, NETWORK, RoleModel, SoloBackedConfig, VALUE_HEAD
 from benchmarl_mates.models.solo_view import key_name, solo_view_for
 from benchmarl_mates.option_checks import check_options
 
 
 def model_config_from_dict(config: Dict[str, Any]) -> ModelConfig:
-    """Builds a registered BenchMARL ``ModelConfig`` from its yaml/dict form (with ``name``)."""
+    """Builds a registered BenchMARL ``ModelConfig`` from its yaml/dict form (with ``name``),
+    or the config of a solo network trained outside BenchMARL (``name: external_network``)."""
     config = dict(config)
     name = config.get("name")
+    if name == EXTERNAL:
+        return ExternalNetworkConfig(**{k: v for k, v in config.items() if k != "name"})
     if name not in model_config_registry:
         raise ValueError(
             f"Backbone model '{name}' is not in BenchMARL's model registry "
