@@ -89,7 +89,7 @@ for cell in ${CELLS//,/ }; do
     "$VENV/bin/python" -m benchmarl_mates.reproduce.job $overrides reproduce.out="$OUT" reproduce.threads=1
     # shellcheck disable=SC2086
     folder=$("$VENV/bin/python" -m benchmarl_mates.reproduce.lane find "$OUT/runs/long" $overrides)
-    if [[ -n "$folder" ]] && "$VENV/bin/python" -c 'import json,sys; s=json.load(open(sys.argv[1])); sys.exit(not (s.get("train_done") and s.get("team_sizes_done")))' "$folder/status.json"; then
+    if [[ -n "$folder" ]] && "$VENV/bin/python" -m benchmarl_mates.reproduce.lane finished "$folder"; then
       commit_run "$folder" "$cell"
     else
       echo "[lane] not finished: $overrides" >&2

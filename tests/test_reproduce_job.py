@@ -5,6 +5,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from benchmarl_mates.reproduce.aggregate import aggregate
 from benchmarl_mates.reproduce.progress import progress
 
@@ -130,3 +132,24 @@ def test_a_run_with_overrides_beyond_its_place_is_labelled_as_a_variant(tmp_path
     # discrete actions on VMAS (the Q-value algorithms) are a cell of their own, not a try
     discrete = run("model=mates", "seed=0", "experiment.prefer_continuous_actions=false", placed=("algorithm=iql", "task=vmas/navigation"))
     assert discrete.cell == "IQL vmas/navigation, discrete actions" and discrete.method == "MATES" and not discrete.is_try
+
+
+def test_the_lane_reads_a_runs_solo_record_and_its_finished_state(tmp_path):
+    from benchmarl_mates.reproduce.lane import finished, solo_run_record
+
+    experiment = tmp_path / "experiment"
+    experiment.mkdir()
+    assert solo_run_record(experiment) is None  # no solo transferred (Classic MARL)
+    checkpoint = tmp_path / "cache" / "solo" / "key" / "run" / "checkpoints" / "checkpoint_600.pt"
+    (experiment / "prerequisites.json").write_text(json.dumps({"solo": str(checkpoint)}))
+    with pytest.raises(FileNotFoundError, match=r"names the solo checkpoint .*, whose run record .*run.json is gone"):
+        solo_run_record(experiment)  # not read as 0 frames
+    (tmp_path / "cache" / "solo" / "key").mkdir(parents=True)
+    (tmp_path / "cache" / "solo" / "key" / "run.json").write_text(json.dumps({"frames": 600}))
+    assert solo_run_record(experiment)["frames"] == 600
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "status.json").write_text(json.dumps({"train_done": True}))
+    assert not finished(run)
+    (run / "status.json").write_text(json.dumps({"train_done": True, "team_sizes_done": True}))
+    assert finished(run)

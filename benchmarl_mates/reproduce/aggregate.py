@@ -32,7 +32,7 @@ from omegaconf import OmegaConf
 from benchmarl_mates.intervals import iqm_ci95, mean_ci95
 from benchmarl_mates.methods import CLASSIC_VMAS, METHODS
 from benchmarl_mates.reproduce.job import read_status
-from benchmarl_mates.reproduce.lane import COMMITTED_FILE
+from benchmarl_mates.reproduce.lane import COMMITTED_FILE, solo_run_record
 from benchmarl_mates.tasks.registry import profile_of
 
 #: model choice -> the paper's method name
@@ -101,12 +101,7 @@ class Run:
         """Frames of the solo phase this run transferred (0 if none)."""
         if self.committed:
             return int((self.committed.get("solo_run") or {}).get("frames", 0))
-        record = self.experiment / "prerequisites.json"
-        prerequisites = json.loads(record.read_text()) if record.is_file() else {}
-        if "solo" not in prerequisites:
-            return 0
-        checkpoint = Path(prerequisites["solo"])
-        return int(json.loads((checkpoint.parent.parent.parent / "run.json").read_text())["frames"])
+        return int((solo_run_record(self.experiment) or {}).get("frames", 0))
 
     def evaluations(self, metric: str) -> List[Tuple[int, List[float]]]:
         """``[(frames of the multi-agent phase, per-episode values)]`` from the marl-eval json."""

@@ -2,6 +2,7 @@
 
     python -m benchmarl_mates.reproduce.lane find <runs folder> <overrides...>
     python -m benchmarl_mates.reproduce.lane copy <run folder> <target folder> --commit <package commit>
+    python -m benchmarl_mates.reproduce.lane finished <run folder>
 
 ``find`` prints the run folder whose Hydra overrides are these (the keys that name no run
 folder, ``reproduce.*`` and ``scale``, left out on both sides). ``copy`` writes the run's
@@ -46,11 +47,24 @@ def find_run(runs: Path, overrides: Iterable[str]) -> Optional[Path]:
 
 
 def solo_run_record(experiment: Path) -> Optional[Dict]:
-    """The ``run.json`` of the solo phase the experiment transferred (``None`` if none)."""
+    """The ``run.json`` of the solo phase the experiment transferred (``None``: it transferred
+    none); one named in its ``prerequisites.json`` whose record is gone is refused (its
+    frames would read as 0)."""
     prerequisites = experiment / "prerequisites.json"
     solo = json.loads(prerequisites.read_text()).get("solo") if prerequisites.is_file() else None
-    record = Path(solo).parent.parent.parent / "run.json" if solo else None
-    return json.loads(record.read_text()) if record is not None and record.is_file() else None
+    if not solo:
+        return None
+    record = Path(solo).parent.parent.parent / "run.json"
+    if not record.is_file():
+        raise FileNotFoundError(f"{prerequisites} names the solo checkpoint {solo}, whose run record {record} is "
+                                "gone: restore the solo cache entry (its run.json) before reading or copying this run.")
+    return json.loads(record.read_text())
+
+
+def finished(folder: Path) -> bool:
+    """Whether the reproduce job of ``folder`` finished training and its team-size evaluation."""
+    status = read_status(folder)
+    return bool(status.get("train_done") and status.get("team_sizes_done"))
 
 
 def copy_run(folder: Path, target: Path, commit: str) -> Path:
@@ -85,7 +99,11 @@ def main() -> None:
     copy.add_argument("folder", type=Path)
     copy.add_argument("target", type=Path)
     copy.add_argument("--commit", required=True, help="the package commit the run ran from")
+    done = verbs.add_parser("finished", help="exit 0 if the run trained and evaluated its team sizes, else 1")
+    done.add_argument("folder", type=Path)
     args = parser.parse_args()
+    if args.verb == "finished":
+        raise SystemExit(0 if finished(args.folder) else 1)
     if args.verb == "find":
         folder = find_run(args.runs, args.overrides)
         if folder is None:
