@@ -64,12 +64,16 @@ runs_of() {
   esac
 }
 
-# copies a finished run's result files into the repository (benchmarl_mates.reproduce.lane) and commits them
+# the lane's bookkeeping (benchmarl_mates.reproduce.lane: find, copy, finished) from the checkout's
+# package, in the venv's Python: it decides no result, and so works beside a venv of any commit
+lane() { PYTHONPATH="$REPO${PYTHONPATH:+:$PYTHONPATH}" "$VENV/bin/python" -m benchmarl_mates.reproduce.lane "$@"; }
+
+# copies a finished run's result files into the repository and commits them
 commit_run() {
   local folder=$1 cell=$2 target message
   target="$REPO/reproduce/measured/${FOLDER[$cell]}/runs/${folder#"$OUT/runs/long/"}"
   [[ -f "$target/status.json" ]] && return 0
-  "$VENV/bin/python" -m benchmarl_mates.reproduce.lane copy "$folder" "$target" --commit "$COMMIT" || return 1
+  lane copy "$folder" "$target" --commit "$COMMIT" || return 1
   message="Lane run finished: ${FOLDER[$cell]} ${folder#"$OUT/runs/long/"} (package $COMMIT)"
   for attempt in 1 2 3 4 5 6; do
     if git -C "$REPO" add -- "$target" && git -C "$REPO" commit -q -m "$message" -- "$target"; then
@@ -88,8 +92,8 @@ for cell in ${CELLS//,/ }; do
     # shellcheck disable=SC2086 # the overrides are words
     "$VENV/bin/python" -m benchmarl_mates.reproduce.job $overrides reproduce.out="$OUT" reproduce.threads=1
     # shellcheck disable=SC2086
-    folder=$("$VENV/bin/python" -m benchmarl_mates.reproduce.lane find "$OUT/runs/long" $overrides)
-    if [[ -n "$folder" ]] && "$VENV/bin/python" -m benchmarl_mates.reproduce.lane finished "$folder"; then
+    folder=$(lane find "$OUT/runs/long" $overrides)
+    if [[ -n "$folder" ]] && lane finished "$folder"; then
       commit_run "$folder" "$cell"
     else
       echo "[lane] not finished: $overrides" >&2
