@@ -26,10 +26,10 @@ from benchmarl.hydra_config import load_algorithm_config_from_hydra, load_experi
 from benchmarl_mates.compose import compose_config
 from benchmarl_mates.hydra_callbacks import check_job_task
 from benchmarl_mates.models.solo_network import model_config_from_dict
-from benchmarl_mates.tasks.counterpart import check_counterpart, counterpart_task
+from benchmarl_mates.tasks.counterpart import check_counterpart
 from benchmarl_mates.tasks.metrics import first_episode
 from benchmarl_mates.tasks.neighbours import (
-    CHECK_ENVS, check_constant_in_counterpart, check_steps, index_ranges, moved, neighbour_mask, observed,
+    CHECK_ENVS, check_mask_in_counterpart, check_steps, index_ranges, moved, neighbour_mask, observed,
 )
 from benchmarl_mates.tasks.profile import acts_continuous, TaskProfile
 from benchmarl_mates.tasks.registry import profile_of
@@ -118,7 +118,6 @@ def run_checks(overrides: Sequence[str]) -> None:
         check_counterpart(task, groups, observation_spec, action_spec, continuous)
     except ValueError as error:
         raise CheckFailed(str(error)) from None
-    solo = counterpart_task(task)
     _say(f"counterpart (TaskProfile.counterpart): one agent, the team's observation {list(shape)} and actions: ok")
     if profile.neighbours is None:
         raise CheckFailed(f"{name}: TaskProfile.neighbours is not set, so N_i's place is unknown: MATES' adapter still "
@@ -126,17 +125,11 @@ def run_checks(overrides: Sequence[str]) -> None:
     where = f"{name} ({group}/{OBSERVATION})"
     try:
         mask = neighbour_mask(profile, task_config, shape, where)
-        solo_env = solo.get_env_fun(num_envs=CHECK_ENVS, continuous_actions=continuous, seed=0, device="cpu")()
-        try:
-            solo_steps = check_steps(solo.max_steps(solo_env))
-            alone = observed(solo_env, (group, OBSERVATION), shape, solo_steps)
-        finally:
-            solo_env.close()
-        check_constant_in_counterpart(alone, mask, where, solo_steps)
+        alone = check_mask_in_counterpart(task, group, shape, mask, where, continuous)
     except ValueError as error:
         raise CheckFailed(str(error)) from None
     _say(f"N_i (TaskProfile.neighbours): {int(mask.sum())} of {mask.numel()} features, constant in "
-         f"{CHECK_ENVS} counterpart episodes of {solo_steps} steps: ok")
+         f"{CHECK_ENVS} whole counterpart episodes of random actions: ok")
     for row in feature_table(mask):
         _say(f"  {row}")
     still = ~moved(alone) & ~mask

@@ -43,9 +43,9 @@ from benchmarl_mates.prerequisites.run import algorithm_fields, algorithm_name, 
 from benchmarl_mates.prerequisites.settings import preserved_random_state, resolve_checkpoint, RunSettings
 from benchmarl_mates.prerequisites.solo import solo_phase
 from benchmarl_mates.tasks.counterpart import check_counterpart
-from benchmarl_mates.tasks.neighbours import neighbour_mask
+from benchmarl_mates.tasks.neighbours import check_mask_in_counterpart, neighbour_mask
 from benchmarl_mates.tasks.profile import task_name
-from benchmarl_mates.tasks.registry import check_algorithm_task, PROFILES, profile_of
+from benchmarl_mates.tasks.registry import check_algorithm_task, PROFILES, profile_of, SHIPPED_TASKS
 from benchmarl_mates.tasks.solo_view import read_solo_view
 
 
@@ -187,6 +187,8 @@ class MatesAlgorithm:
             check_counterpart(self.experiment.task, self.group_map, self.observation_spec, self.action_spec,
                               self.experiment.continuous_actions)
             self._check_neighbours(task)
+            print(f"[benchmarl-mates] {task}'s single-agent counterpart: one agent, the team's observation and "
+                  "actions, N_i where the profile says (checked)", flush=True)
         if viewing:
             view = self.solo_view(task)
             for config in viewing:
@@ -214,7 +216,11 @@ class MatesAlgorithm:
         for group in self.group_map:
             if (group, "observation") in self.observation_spec.keys(True, True):
                 shape = self.observation_spec[group, "observation"].shape[1:]
-                neighbour_mask(profile, self.experiment.task.config, shape, f"{task} ({group}/observation)")
+                where = f"{task} ({group}/observation)"
+                mask = neighbour_mask(profile, self.experiment.task.config, shape, where)
+                if task not in SHIPPED_TASKS:  # a plugin's mask, over whole counterpart episodes (the shipped are tested)
+                    check_mask_in_counterpart(self.experiment.task, group, shape, mask, where,
+                                              self.experiment.continuous_actions)
 
     def solo_view(self, task: str) -> Dict:
         """Where N_i is in the observation and what the task's single-agent counterpart

@@ -11,6 +11,7 @@ from typing import Any, Dict, List, Sequence, Tuple
 import torch
 from torchrl.envs import EnvBase
 
+from benchmarl_mates.tasks.counterpart import counterpart_task
 from benchmarl_mates.tasks.profile import TaskProfile
 
 #: a random rollout's length for the checks: the task's episode, at most this many steps
@@ -93,3 +94,19 @@ def index_ranges(mask: torch.Tensor) -> List[str]:
             ranges.append(str(start) if start == index else f"{start}-{index}")
             start = None
     return ranges
+
+
+def check_mask_in_counterpart(task, group: str, shape: Sequence[int], mask: torch.Tensor, where: str,
+                              continuous_actions: bool) -> torch.Tensor:
+    """:func:`check_constant_in_counterpart` on whole episodes of the built ``task``'s
+    counterpart (random actions, :data:`CHECK_ENVS` environments); its observations
+    ``(samples, *shape)`` are returned."""
+    counterpart = counterpart_task(task)
+    env = counterpart.get_env_fun(num_envs=CHECK_ENVS, continuous_actions=continuous_actions, seed=0, device="cpu")()
+    try:
+        steps = check_steps(counterpart.max_steps(env))
+        seen = observed(env, (group, "observation"), shape, steps)
+    finally:
+        env.close()
+    check_constant_in_counterpart(seen, mask, where, steps)
+    return seen

@@ -14,10 +14,7 @@ import torch
 
 from benchmarl.environments.common import TaskClass
 
-from benchmarl_mates.tasks.counterpart import counterpart_task
-from benchmarl_mates.tasks.neighbours import (
-    CHECK_ENVS, check_constant_in_counterpart, check_steps, neighbour_mask, observed,
-)
+from benchmarl_mates.tasks.neighbours import check_mask_in_counterpart, neighbour_mask
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import profile_of
 
@@ -36,13 +33,6 @@ def read_solo_view(task: TaskClass, group: str, key: str, shape: Sequence[int], 
             "no solo view can be made. Use model=solo_visible and model.adapter_init=identity."
         )
     neighbours = neighbour_mask(profile, task.config, shape, where)
-    counterpart = counterpart_task(task)
-    env = counterpart.get_env_fun(num_envs=CHECK_ENVS, continuous_actions=continuous_actions, seed=0, device="cpu")()
-    try:
-        steps = check_steps(counterpart.max_steps(env))
-        seen = observed(env, (group, key), shape, steps)
-    finally:
-        env.close()
-    check_constant_in_counterpart(seen, neighbours, where, steps)
+    seen = check_mask_in_counterpart(task, group, shape, neighbours, where, continuous_actions)
     fill = torch.where(neighbours, seen[0], torch.zeros_like(seen[0]))
     return {"neighbours": neighbours.tolist(), "fill": fill.float().tolist()}
