@@ -14,8 +14,9 @@
 #              workers split the list without running the same run twice
 #   --cells    which cells (default all, in the issue's order): isac_nav, discovery, pogema
 #
-# A rerun skips finished runs (the job's status.json) and resumes killed ones from their
-# newest checkpoint; a run's results already committed are not committed again. A run's
+# A run already committed to --repo (from this machine or another) is skipped, so a new
+# machine goes on where the repository stands; on this machine a rerun skips finished runs
+# (the job's status.json) and resumes killed ones from their newest checkpoint. A run's
 # files copied are kilobytes: its Hydra record, status.json (costs, state), team_sizes.json
 # and .csv, the marl-eval json of its evaluations (episode returns and task metrics),
 # prerequisites.json and the solo phase's run.json (its frames); never checkpoints.
@@ -30,7 +31,7 @@ while [[ $# -gt 0 ]]; do
     --worker) WORKER=$2; shift 2 ;;
     --workers) WORKERS=$2; shift 2 ;;
     --cells) CELLS=$2; shift 2 ;;
-    -h|--help) sed -n '2,21p' "${BASH_SOURCE[0]}"; exit 0 ;;
+    -h|--help) sed -n '2,22p' "${BASH_SOURCE[0]}"; exit 0 ;;
     *) echo "unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
@@ -89,6 +90,13 @@ i=0
 for cell in ${CELLS//,/ }; do
   while read -r overrides; do
     if (( i++ % WORKERS != WORKER )); then continue; fi
+    # a run committed before (from any machine) is not trained again: the repository, not
+    # this machine's --out, is the record of what is finished
+    # shellcheck disable=SC2086
+    committed=$(lane find "$REPO/reproduce/measured/${FOLDER[$cell]}/runs" $overrides 2>/dev/null)
+    if [[ -n "$committed" ]] && lane finished "$committed"; then
+      echo "[lane] committed before, skipped: $overrides ($(lane commit-of "$committed"))"; continue
+    fi
     # shellcheck disable=SC2086 # the overrides are words
     "$VENV/bin/python" -m benchmarl_mates.reproduce.job $overrides reproduce.out="$OUT" reproduce.threads=1
     # shellcheck disable=SC2086

@@ -4,6 +4,7 @@ import re
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -153,3 +154,19 @@ def test_the_lane_reads_a_runs_solo_record_and_its_finished_state(tmp_path):
     assert not finished(run)
     (run / "status.json").write_text(json.dumps({"train_done": True, "team_sizes_done": True}))
     assert finished(run)
+
+
+def test_the_lane_skips_the_runs_already_committed_to_the_repository():
+    # a new machine (empty --out) goes on where reproduce/measured stands: lane.sh looks each
+    # run up among the committed copies first, with the same overrides it launches
+    from benchmarl_mates.reproduce.lane import commit_of, find_run, finished
+
+    runs = Path(__file__).parents[1] / "reproduce" / "measured" / "long_isac_navigation" / "runs"
+    base = ["scale=long", "reproduce.figure=fig3", "algorithm=isac", "task=vmas/navigation", "task.n_agents=8"]
+    slow_actor = find_run(runs, base + ["model=mates", "model.lr=1e-5", "critic_model.lr=5e-4", "seed=0", "reproduce.out=/x"])
+    assert slow_actor is not None and finished(slow_actor)
+    assert commit_of(slow_actor) == "e4b835ae5c7954fbd407546d5ed2ad8c9596b1a6"
+    assert find_run(runs, base + ["model=mates", "seed=0"]) != slow_actor  # the lr overrides name another run
+    assert find_run(runs, base + ["model=mates", "seed=7"]) is None
+    with pytest.raises(FileNotFoundError, match="not a complete copy"):
+        commit_of(runs)

@@ -3,6 +3,7 @@
     python -m benchmarl_mates.reproduce.lane find <runs folder> <overrides...>
     python -m benchmarl_mates.reproduce.lane copy <run folder> <target folder> --commit <package commit>
     python -m benchmarl_mates.reproduce.lane finished <run folder>
+    python -m benchmarl_mates.reproduce.lane commit-of <copied run folder>
 
 ``find`` prints the run folder whose Hydra overrides are these (the keys that name no run
 folder, ``reproduce.*`` and ``scale``, left out on both sides). ``copy`` writes the run's
@@ -11,7 +12,7 @@ kilobytes into ``target``: its Hydra record (``.hydra/{config,overrides,hydra}.y
 evaluations: returns and task metrics; ``prerequisites.json``) under ``experiment/``,
 ``committed.json`` (the package commit the run ran from and its solo run's record) and,
 last, ``status.json`` (state and costs), whose presence marks the copy complete. Never
-checkpoints. ``benchmarl_mates.reproduce.aggregate`` reads such a folder as it reads the
+checkpoints. ``commit-of`` prints the package commit a copied run ran from. ``benchmarl_mates.reproduce.aggregate`` reads such a folder as it reads the
 run itself.
 """
 from __future__ import annotations
@@ -67,6 +68,14 @@ def finished(folder: Path) -> bool:
     return bool(status.get("train_done") and status.get("team_sizes_done"))
 
 
+def commit_of(copied: Path) -> str:
+    """The package commit a copied run ran from (its ``committed.json``)."""
+    record = copied / COMMITTED_FILE
+    if not record.is_file():
+        raise FileNotFoundError(f"{record} is missing: {copied} is not a complete copy of a run (copy it again)")
+    return json.loads(record.read_text())["package_commit"]
+
+
 def copy_run(folder: Path, target: Path, commit: str) -> Path:
     """Copies the finished run ``folder``'s result files into ``target`` (see the module)."""
     status = read_status(folder)
@@ -101,7 +110,12 @@ def main() -> None:
     copy.add_argument("--commit", required=True, help="the package commit the run ran from")
     done = verbs.add_parser("finished", help="exit 0 if the run trained and evaluated its team sizes, else 1")
     done.add_argument("folder", type=Path)
+    commit = verbs.add_parser("commit-of", help="print the package commit a copied run ran from")
+    commit.add_argument("folder", type=Path)
     args = parser.parse_args()
+    if args.verb == "commit-of":
+        print(f"package {commit_of(args.folder)}")
+        return
     if args.verb == "finished":
         raise SystemExit(0 if finished(args.folder) else 1)
     if args.verb == "find":
