@@ -51,39 +51,3 @@ def test_the_check_names_each_problem_with_its_field(monkeypatch, capsys, overri
     err = capsys.readouterr().err
     assert re.search(message, err), err
     assert "all checks passed" not in err
-
-
-def test_the_same_mask_checks_stop_a_run_before_it_trains(tmp_path, monkeypatch):
-    from benchmarl_mates.compose import experiment_from_overrides
-    from benchmarl_mates.tasks import vmas
-    from conftest import ci_overrides
-
-    monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(tmp_path / "cache"))
-    monkeypatch.setattr(vmas, "_trailing", lambda shape, start: torch.zeros(12, dtype=torch.bool))
-    with pytest.raises(ValueError, match=r"TaskProfile.neighbours gave a mask of shape \[12\], the per-agent observation has \[18\]"):
-        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation"))
-    monkeypatch.setattr(vmas, "_trailing", lambda shape, start: torch.zeros(shape, dtype=torch.bool))
-    with pytest.raises(ValueError, match=r"TaskProfile.neighbours marks no feature as N_i"):
-        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation"))
-    assert not (tmp_path / "cache").exists() or not list((tmp_path / "cache").rglob("*.pt"))
-
-
-def test_a_plugins_mask_one_position_off_stops_a_mates_run_before_it_trains(tmp_path, monkeypatch, capsys):
-    # a plugin's task (here Navigation, taken as not shipped) gets the whole-episode check
-    # before every run, not only under the Solo baseline; the shipped tasks' masks are tested here
-    from benchmarl_mates.algorithms import common
-    from benchmarl_mates.compose import experiment_from_overrides
-    from benchmarl_mates.tasks import vmas
-    from conftest import ci_overrides
-
-    monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(tmp_path / "cache"))
-    monkeypatch.setattr(common, "SHIPPED_TASKS", frozenset())
-    monkeypatch.setattr(vmas, "_trailing", lambda shape, start: torch.arange(shape[-1]) >= start - 1)
-    with pytest.raises(ValueError, match=r"counterpart's N_i is not constant over 100-step episodes"):
-        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation"))
-    assert not (tmp_path / "cache").exists() or not list((tmp_path / "cache").rglob("*.pt"))
-    monkeypatch.undo()
-    monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(tmp_path / "cache"))
-    experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation"))
-    assert ("vmas/navigation's single-agent counterpart: one agent, the team's observation and actions, N_i where "
-            "the profile says (checked)") in capsys.readouterr().out

@@ -1,8 +1,13 @@
 """Bad input stops before any training, with an error that names the fix."""
+import sys
+
 import pytest
+import torch
 
 from benchmarl_mates.compose import experiment_from_overrides
 from benchmarl_mates.checkpoints import CheckpointError
+from benchmarl_mates.tasks.plugins import MatesTask, TaskPluginError
+from benchmarl_mates.tasks.vmas import NAVIGATION_PROFILE
 from conftest import ci_overrides, solo_run
 
 
@@ -41,8 +46,6 @@ def test_missing_solo_checkpoint(tmp_path):
 
 
 def test_not_a_benchmarl_checkpoint(tmp_path):
-    import torch
-
     torch.save({"weights": torch.zeros(3)}, tmp_path / "foreign.pt")
     with pytest.raises(CheckpointError, match="not a BenchMARL experiment checkpoint"):
         experiment_from_overrides(
@@ -429,8 +432,6 @@ def test_benchmarl_run_prints_the_home_hint_before_hydras_error(tmp_path):
 
 
 def test_check_finite_names_the_key_and_agent(build):
-    import torch
-
     experiment = build("mates", "vmas/navigation", "model.check_finite=true")
     batch = experiment.test_env.rollout(2, experiment.policy)
     batch["agents", "observation"][..., 1, 4] = float("nan")
@@ -838,3 +839,131 @@ def test_the_solo_cache_key_is_what_decides_the_solo_policy(tmp_path):
     assert key(best, evaluation_interval=1200) != key(best, evaluation_interval=600)
     critic = dataclasses.replace(ippo, algorithm_config=dataclasses.replace(ippo.algorithm_config, share_param_critic=False))
     assert critic.key() == ippo.key()
+
+
+# A user's own task (README, "Your own task"): each mistake in its neighbour mask and in its
+# plugin's naming stops the run before anything trains, with the profile field or the
+# declaration that fixes it (the check command's own cases are in test_check.py).
+def test_the_same_mask_checks_stop_a_run_before_it_trains(tmp_path, monkeypatch):
+    from benchmarl_mates.tasks import vmas
+
+    monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(vmas, "_trailing", lambda shape, start: torch.zeros(12, dtype=torch.bool))
+    with pytest.raises(ValueError, match=r"TaskProfile.neighbours gave a mask of shape \[12\], the per-agent observation has \[18\]"):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation"))
+    monkeypatch.setattr(vmas, "_trailing", lambda shape, start: torch.zeros(shape, dtype=torch.bool))
+    with pytest.raises(ValueError, match=r"TaskProfile.neighbours marks no feature as N_i"):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation"))
+    assert not (tmp_path / "cache").exists() or not list((tmp_path / "cache").rglob("*.pt"))
+
+
+def test_a_plugins_mask_one_position_off_stops_a_mates_run_before_it_trains(tmp_path, monkeypatch, capsys):
+    # a plugin's task (here Navigation, taken as not shipped) gets the whole-episode check
+    # before every run, not only under the Solo baseline; the shipped tasks' masks are tested here
+    from benchmarl_mates.algorithms import common
+    from benchmarl_mates.tasks import vmas
+
+    monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setattr(common, "SHIPPED_TASKS", frozenset())
+    monkeypatch.setattr(vmas, "_trailing", lambda shape, start: torch.arange(shape[-1]) >= start - 1)
+    with pytest.raises(ValueError, match=r"counterpart's N_i is not constant over 100-step episodes"):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation"))
+    assert not (tmp_path / "cache").exists() or not list((tmp_path / "cache").rglob("*.pt"))
+    monkeypatch.undo()
+    monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(tmp_path / "cache"))
+    experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation"))
+    assert ("vmas/navigation's single-agent counterpart: one agent, the team's observation and actions, N_i where "
+            "the profile says (checked)") in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"name": "vmas/other"}, r"name='vmas/other' is not its task's BenchMARL name 'vmas/navigation'"),
+    ({"task": "vmas/navigation"}, r"task='vmas/navigation' is not a BenchMARL Task enum member"),
+    ({"profile": {}}, r"profile=\{\} is not a benchmarl_mates.tasks.profile.TaskProfile"),
+    ({"defaults": {"max_steps": 100}}, r"its defaults have no 'n_agents' \(the profile's team_key\)"),
+])
+def test_a_declaration_that_cannot_work_is_refused_with_its_source(changes, message):
+    from benchmarl.environments import VmasTask
+
+    fields = {"name": "vmas/navigation", "task": VmasTask.NAVIGATION, "defaults": {"n_agents": 3},
+              "profile": NAVIGATION_PROFILE, **changes}
+    with pytest.raises(TaskPluginError, match=r"The benchmarl_mates.tasks plugin 'mine' \(m:T\): " + message):
+        MatesTask(**fields).check("'mine' (m:T)")
+
+
+class _EntryPoint:
+    """An entry point of the ``benchmarl_mates.tasks`` group, as importlib gives it."""
+
+    def __init__(self, name, declared, value="users_package:TASK"):
+        self.name, self.value, self.dist, self._declared = name, value, None, declared
+
+    def load(self):
+        return self._declared
+
+
+def _declared(**changes):
+    from benchmarl.environments import VmasTask
+
+    fields = {"name": "vmas/dispersion", "task": VmasTask.DISPERSION, "defaults": {}, "profile": NAVIGATION_PROFILE,
+              "extends": True, **changes}
+    return MatesTask(**fields)
+
+
+def _load(monkeypatch, *declared):
+    from benchmarl.environments import task_config_registry
+
+    from benchmarl_mates.tasks import plugins
+    from benchmarl_mates.tasks.registry import SHIPPED_TASKS
+
+    monkeypatch.setattr(plugins, "REGISTERED", {})
+    monkeypatch.setattr(plugins, "entry_points", lambda group: [_EntryPoint(f"p{i}", d) for i, d in enumerate(declared)])
+    return plugins.load_task_plugins(task_config_registry, shipped=SHIPPED_TASKS)
+
+
+@pytest.mark.parametrize("changes, message", [
+    # this package's own task: never replaced, extends or not
+    ({"name": "vmas/navigation", "task": "NAVIGATION"},
+     r"names task 'vmas/navigation', which benchmarl-mates ships with its own profile: a plugin cannot replace it"),
+    # BenchMARL's: only on purpose
+    ({"extends": False, "defaults": {"n_agents": 4}},
+     r"names task 'vmas/dispersion', which BenchMARL has already: give your task a name of its own, or, .* extends=True"),
+    ({"defaults": {"n_agents": 7}},
+     r"with extends=True, and defaults that differ from BenchMARL's: n_agents=7 \(BenchMARL's 4\)\. An extended task keeps "
+     r"BenchMARL's yaml"),
+    ({"defaults": {"n_agents": 4, "n_lidar_rays": 12}},
+     r"with extends=True, and fields BenchMARL's config of it lacks: \['n_lidar_rays'\]"),
+    ({"name": "vmas/crowded_navigation2", "task": "CROWDED"},
+     r"names task 'vmas/crowded_navigation2', with extends=True, but BenchMARL has no such task: drop extends"),
+])
+def test_a_plugin_never_silently_replaces_or_half_applies_a_task(monkeypatch, changes, message):
+    from benchmarl.environments import Task, VmasTask
+
+    if changes.get("task") == "NAVIGATION":
+        changes["task"] = VmasTask.NAVIGATION
+    if changes.get("task") == "CROWDED":
+        changes["task"] = Task("CrowdedTask2", {"CROWDED_NAVIGATION2": None}).CROWDED_NAVIGATION2
+        changes["task"].__class__.env_name = staticmethod(lambda: "vmas")
+    with pytest.raises(TaskPluginError, match=message):
+        _load(monkeypatch, _declared(**changes))
+
+
+def test_a_plugin_that_extends_a_benchmarl_task_gives_it_a_profile_and_keeps_its_yaml(monkeypatch):
+    from benchmarl.environments import VmasTask
+
+    (loaded,) = _load(monkeypatch, _declared(defaults={"n_agents": 4}))
+    assert loaded.task is VmasTask.DISPERSION and loaded.extends
+
+
+def test_a_plugin_module_importing_this_package_first_is_loaded_by_the_next_registration(monkeypatch):
+    # importing the plugin's module before benchmarl_mates: it is mid-import when this package
+    # registers, so it is left for the next register(), not failed as a circular import
+    import types
+    from importlib.machinery import ModuleSpec
+
+    module = types.ModuleType("users_package")
+    module.__spec__ = ModuleSpec("users_package", None)
+    module.__spec__._initializing = True
+    monkeypatch.setitem(sys.modules, "users_package", module)
+    assert _load(monkeypatch, _declared(defaults={})) == []
+    module.__spec__._initializing = False
+    assert [t.name for t in _load(monkeypatch, _declared(defaults={}))] == ["vmas/dispersion"]

@@ -9,9 +9,6 @@ from pathlib import Path
 
 import pytest
 
-from benchmarl_mates.tasks.plugins import MatesTask, TaskPluginError
-from benchmarl_mates.tasks.vmas import NAVIGATION_PROFILE
-
 EXAMPLE = Path(__file__).parent.parent / "examples" / "own_task"
 
 
@@ -90,99 +87,6 @@ def test_a_plugin_that_fails_to_import_is_named_not_skipped(tmp_path, user_site)
     assert result.returncode != 0
     assert ("The benchmarl_mates.tasks plugin 'failing' (failing_task:TASK, from failing-task) failed to load: "
             "ModuleNotFoundError: No module named 'a_module_nobody_installed'. Fix that package, or uninstall it.") in result.stderr
-
-
-@pytest.mark.parametrize("changes, message", [
-    ({"name": "vmas/other"}, r"name='vmas/other' is not its task's BenchMARL name 'vmas/navigation'"),
-    ({"task": "vmas/navigation"}, r"task='vmas/navigation' is not a BenchMARL Task enum member"),
-    ({"profile": {}}, r"profile=\{\} is not a benchmarl_mates.tasks.profile.TaskProfile"),
-    ({"defaults": {"max_steps": 100}}, r"its defaults have no 'n_agents' \(the profile's team_key\)"),
-])
-def test_a_declaration_that_cannot_work_is_refused_with_its_source(changes, message):
-    from benchmarl.environments import VmasTask
-
-    fields = {"name": "vmas/navigation", "task": VmasTask.NAVIGATION, "defaults": {"n_agents": 3},
-              "profile": NAVIGATION_PROFILE, **changes}
-    with pytest.raises(TaskPluginError, match=r"The benchmarl_mates.tasks plugin 'mine' \(m:T\): " + message):
-        MatesTask(**fields).check("'mine' (m:T)")
-
-
-class _EntryPoint:
-    """An entry point of the ``benchmarl_mates.tasks`` group, as importlib gives it."""
-
-    def __init__(self, name, declared, value="users_package:TASK"):
-        self.name, self.value, self.dist, self._declared = name, value, None, declared
-
-    def load(self):
-        return self._declared
-
-
-def _declared(**changes):
-    from benchmarl.environments import VmasTask
-
-    fields = {"name": "vmas/dispersion", "task": VmasTask.DISPERSION, "defaults": {}, "profile": NAVIGATION_PROFILE,
-              "extends": True, **changes}
-    return MatesTask(**fields)
-
-
-def _load(monkeypatch, *declared):
-    from benchmarl.environments import task_config_registry
-
-    from benchmarl_mates.tasks import plugins
-    from benchmarl_mates.tasks.registry import SHIPPED_TASKS
-
-    monkeypatch.setattr(plugins, "REGISTERED", {})
-    monkeypatch.setattr(plugins, "entry_points", lambda group: [_EntryPoint(f"p{i}", d) for i, d in enumerate(declared)])
-    return plugins.load_task_plugins(task_config_registry, shipped=SHIPPED_TASKS)
-
-
-@pytest.mark.parametrize("changes, message", [
-    # this package's own task: never replaced, extends or not
-    ({"name": "vmas/navigation", "task": "NAVIGATION"},
-     r"names task 'vmas/navigation', which benchmarl-mates ships with its own profile: a plugin cannot replace it"),
-    # BenchMARL's: only on purpose
-    ({"extends": False, "defaults": {"n_agents": 4}},
-     r"names task 'vmas/dispersion', which BenchMARL has already: give your task a name of its own, or, .* extends=True"),
-    ({"defaults": {"n_agents": 7}},
-     r"with extends=True, and defaults that differ from BenchMARL's: n_agents=7 \(BenchMARL's 4\)\. An extended task keeps "
-     r"BenchMARL's yaml"),
-    ({"defaults": {"n_agents": 4, "n_lidar_rays": 12}},
-     r"with extends=True, and fields BenchMARL's config of it lacks: \['n_lidar_rays'\]"),
-    ({"name": "vmas/crowded_navigation2", "task": "CROWDED"},
-     r"names task 'vmas/crowded_navigation2', with extends=True, but BenchMARL has no such task: drop extends"),
-])
-def test_a_plugin_never_silently_replaces_or_half_applies_a_task(monkeypatch, changes, message):
-    from benchmarl.environments import Task, VmasTask
-
-    if changes.get("task") == "NAVIGATION":
-        changes["task"] = VmasTask.NAVIGATION
-    if changes.get("task") == "CROWDED":
-        changes["task"] = Task("CrowdedTask2", {"CROWDED_NAVIGATION2": None}).CROWDED_NAVIGATION2
-        changes["task"].__class__.env_name = staticmethod(lambda: "vmas")
-    with pytest.raises(TaskPluginError, match=message):
-        _load(monkeypatch, _declared(**changes))
-
-
-def test_a_plugin_that_extends_a_benchmarl_task_gives_it_a_profile_and_keeps_its_yaml(monkeypatch):
-    from benchmarl.environments import VmasTask
-
-    (loaded,) = _load(monkeypatch, _declared(defaults={"n_agents": 4}))
-    assert loaded.task is VmasTask.DISPERSION and loaded.extends
-
-
-def test_a_plugin_module_importing_this_package_first_is_loaded_by_the_next_registration(monkeypatch):
-    # importing the plugin's module before benchmarl_mates: it is mid-import when this package
-    # registers, so it is left for the next register(), not failed as a circular import
-    import types
-    from importlib.machinery import ModuleSpec
-
-    module = types.ModuleType("users_package")
-    module.__spec__ = ModuleSpec("users_package", None)
-    module.__spec__._initializing = True
-    monkeypatch.setitem(sys.modules, "users_package", module)
-    assert _load(monkeypatch, _declared(defaults={})) == []
-    module.__spec__._initializing = False
-    assert [t.name for t in _load(monkeypatch, _declared(defaults={}))] == ["vmas/dispersion"]
 
 
 def test_the_example_plugin_imported_before_this_package_works(user_site):
