@@ -130,6 +130,26 @@ def test_every_method_under_every_algorithm_trains_what_it_should(tmp_path, clas
             assert torch.equal(after, targets[name]) and torch.equal(after, params[online]), name
 
 
+def test_mates_under_isac_with_discrete_actions_keeps_the_solo_q_networks_one_value_per_action(tmp_path, capsys):
+    # discrete SAC's Q-network reads o alone and writes Q(o, .), one value per action: still
+    # the solo Q-networks (it was refused as "a state-value network" before)
+    experiment = _build(tmp_path, "isac", "mates", "experiment.prefer_continuous_actions=false")
+    assert "solo phase" in capsys.readouterr().out
+    loss = experiment.losses["agents"]
+    assert_roles_applied(loss)
+    counts = experiment_parameter_counts(experiment)["agents"]
+    actions = 9  # Navigation's discrete actions
+    assert counts.parts[ADAPTER] == 3 * _adapter(D)  # the actor's and each Q-network's, on o alone
+    assert counts.parts[VALUE_HEAD] == 2 * (256 * actions + actions)
+    assert counts.trainable == counts.parts[ADAPTER] + counts.parts[VALUE_HEAD] + 1  # + log_alpha
+    solo = solo_tensors(experiment.model_config.checkpoint, "qvalue")
+    frozen = {n: p for n, p in loss.qvalue_network_params.flatten_keys(".").items() if not p.requires_grad}
+    assert frozen
+    for name, param in frozen.items():
+        (value,) = [v for k, v in solo.items() if k.endswith(name[name.index("mlp."):])]
+        assert torch.equal(param, value), name
+
+
 def test_a_q_value_policy_never_trains_its_solo_layers_unless_asked_and_then_says_so(tmp_path, capsys):
     from benchmarl_mates.compose import compose_config
 

@@ -152,7 +152,9 @@ class SoloNetwork(RoleModel, Model):
         )
 
     def _check_critic_kind(self) -> None:
-        q_network = any(key[-1] == "action" for key in self.in_keys if isinstance(key, tuple))
+        # continuous Q(o, a) reads the action; discrete SAC's Q(o, .) writes one value per action
+        q_network = any(key[-1] == "action" for key in self.in_keys if isinstance(key, tuple)) or any(
+            key_name(key) == "action_value" for key in self.out_keys)
         family = loss_family(self.checkpoint, self.agent_group)
         if family == "q" or q_network != (family in ("sac", "ddpg")):
             held = "no critic (its policy is the Q-network)" if family == "q" else (
