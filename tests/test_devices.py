@@ -1,6 +1,7 @@
 """Device bugs caught on a CPU-only machine: every method's policy moved to the ``meta`` device
-leaves no tensor behind and runs there (a tensor made without ``device=`` is on the CPU and
-raises against a meta one); ``cpu:0`` (a device that differs from ``cpu`` yet runs here) as
+leaves no tensor behind; its policy, batch processing and loss run on the CPU with ``meta`` as
+the default device (a tensor made without ``device=`` lands there and raises against the
+CPU's); ``cpu:0`` (a device that differs from ``cpu`` yet runs here) as
 the sampling or buffer device: the cache key ignores it, buffers follow BenchMARL's rule, the
 evaluator and the inspection rebuild a run on its own devices; every ``torch.load`` maps
 to a device and every rollout of a policy casts."""
@@ -49,28 +50,23 @@ def _tensors_off(module: torch.nn.Module, device: torch.device):
 
 @pytest.mark.parametrize("method,algorithm,extra", CASES, ids=[f"{a}-{m}{'-' + e[0] if e and e != DISCRETE else ''}"
                                                                for m, a, e in CASES])
-def test_a_policy_on_the_meta_device_holds_and_makes_nothing_elsewhere(tmp_path, method, algorithm, extra):
-    from benchmarl_mates.models.adapter import ResidualAdapter
-    from benchmarl_mates.models.random_policy import RandomPolicy
-    from benchmarl_mates.models.solo_view import SoloView
-
+def test_a_policy_loss_and_batch_processing_make_no_tensor_off_their_inputs_device(tmp_path, method, algorithm, extra):
     experiment = _build(tmp_path, method, algorithm, extra)
-    policy = copy.deepcopy(experiment.policy).to(META)
-    assert _tensors_off(policy, META) == []
-    # the package's own computations on a meta input: a tensor made on the CPU inside them
-    # (no device=) meets it and raises. (TorchRL's MultiAgentMLP itself does not run on meta,
-    # BenchMARL's plain MLP policy included, so the whole policy is not run there.)
-    reset = experiment.test_env.reset().to(META)
-    own = [m for m in policy.modules() if isinstance(m, (ResidualAdapter, SoloView, RandomPolicy))]
-    # full fine-tuning, Solo (N_i visible), adapter-only: TorchRL's MLPs alone, nothing of ours computes
-    assert own or method in ("finetune", "solo_visible", "adapter_only")
-    for module in own:
-        if isinstance(module, RandomPolicy):
-            assert module(reset.select(*module.in_keys)).get(module.out_key).device == META
-            continue
-        linear = next((m for m in module.modules() if isinstance(m, torch.nn.Linear)), None)
-        width = linear.in_features if linear is not None else module.neighbours.shape[-1]
-        assert module(torch.zeros(4, 3, width, device=META)).device == META
+    moved = copy.deepcopy(experiment.policy).to(META)
+    assert _tensors_off(moved, META) == []
+    group = "agents"
+    with torch.no_grad():
+        batch = experiment.test_env.rollout(4, policy=experiment.policy, auto_cast_to_device=True).unsqueeze(0)
+    reset = experiment.test_env.reset()
+    # everything on the CPU, the default device meta: a tensor made without device= (or from
+    # a Python number) lands on meta and raises against the CPU ones it meets
+    with torch.device(META):
+        acted = experiment.policy(reset)
+        processed = experiment.algorithm.process_batch(group, batch)
+        losses = experiment.losses[group](processed.reshape(-1))
+    assert acted.get((group, "action")).device.type == "cpu"
+    values = [v for k, v in losses.items() if k.startswith("loss")]
+    assert values and all(v.device.type == "cpu" and torch.isfinite(v).all() for v in values)
 
 
 def test_the_solo_view_masks_move_with_the_model(tmp_path):

@@ -89,7 +89,7 @@ def test_r2bc_cell(tmp_path, algorithm, task, capsys):
 
 
 def _policy(value):
-    return TensorDictModule(lambda obs: torch.full((*obs.shape[:-1], 2), value), in_keys=[("agents", "observation")], out_keys=[("agents", "action")])
+    return TensorDictModule(lambda obs: torch.full((*obs.shape[:-1], 2), value, device=obs.device), in_keys=[("agents", "observation")], out_keys=[("agents", "action")])
 
 
 def test_round_robin_cycles_one_expert_agent_per_episode():
@@ -110,6 +110,20 @@ def test_round_robin_cycles_one_expert_agent_per_episode():
     assert [c[1] for c in controlled] == [1, 1, 1, 1]  # env 1: offset by its index, one episode
     with set_exploration_type(ExplorationType.DETERMINISTIC):  # evaluation: the learner alone
         assert not policy(td)["agents", "action"].any()
+
+
+def test_round_robin_begins_its_count_anew_on_the_device_it_is_moved_to():
+    policy = RoundRobinPolicy(_policy(0.0), _policy(1.0), "agents", n_agents=3)
+
+    def step(device):
+        agents = TensorDict({"observation": torch.zeros(2, 3, 4, device=device)}, [2, 3])
+        td = TensorDict({"agents": agents, INIT_KEY: torch.ones(2, 1, dtype=torch.bool, device=device)}, [2])
+        with set_exploration_type(ExplorationType.RANDOM):
+            return policy(td)
+
+    step("cpu")
+    # its episode count is a plain attribute, which .to() leaves behind (it raised here before)
+    assert step("meta")["agents", EXPERT_KEY].device.type == "meta"
 
 
 def test_r2bc_learner_moves_toward_the_known_expert(tmp_path):

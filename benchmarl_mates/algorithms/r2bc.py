@@ -111,8 +111,8 @@ class RoundRobinPolicy(TensorDictModuleBase):
         if exploration_type() == ExplorationType.DETERMINISTIC:  # evaluation: the learner
             return tensordict
         starts = tensordict.get(INIT_KEY).reshape(tensordict.batch_size).long()
-        if self.episodes is None or self.episodes.shape != starts.shape:
-            self.episodes = torch.zeros_like(starts) - 1
+        if self.episodes is None or self.episodes.shape != starts.shape or self.episodes.device != starts.device:
+            self.episodes = torch.zeros_like(starts) - 1  # a count, not state: begun anew where the policy moved
         self.episodes = self.episodes + starts
         envs = torch.arange(starts.numel(), device=starts.device).reshape(starts.shape)
         controlled = (self.episodes + envs) % self.n_agents
