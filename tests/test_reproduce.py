@@ -78,7 +78,9 @@ def test_the_tries_script_refuses_a_scale_whose_budget_it_does_not_change(tmp_pa
 
 @pytest.mark.slow
 def test_the_gpu_cell_script_runs_at_ci_scale_on_the_cpu(tmp_path):
-    result = _script(tmp_path, "gpu_cell.sh", "--device", "cpu", timeout=1800)
+    # about 30 min on 2 cores, most of it POGEMA's three MATES iterations (367-509 s each
+    # beside one other job): the limit catches a hang, with room for a busier machine
+    result = _script(tmp_path, "gpu_cell.sh", "--device", "cpu", timeout=3600)
     assert result.returncode == 0, result.stderr[-3000:]
     lines = [line for line in result.stdout.splitlines() if ": done, train " in line]
     assert len(lines) == 2 and all("experiment.train_device=cpu" in line for line in lines), result.stdout
