@@ -64,6 +64,10 @@ def _metrics(profile: TaskProfile, rollout, config: Dict) -> Dict[str, float]:
             names = sorted(table) if isinstance(table, dict) else type(table).__name__
             raise CheckFailed(f"TaskProfile.episode_metrics gave {names}, without the headline "
                               f"'{profile.headline}' (TaskProfile.headline): return a dict holding it.")
+        unknown = sorted(set(profile.lower_is_better) - set(table))
+        if unknown:
+            raise CheckFailed(f"TaskProfile.lower_is_better names {unknown}, which episode_metrics does not give "
+                              f"(it gives {sorted(table)}): list only metrics it returns.")
         for name, value in table.items():
             if not isinstance(value, torch.Tensor) or value.numel() != 1 or not math.isfinite(float(value)):
                 raise CheckFailed(f"TaskProfile.episode_metrics' '{name}' is {value!r}: each metric must be a "

@@ -51,3 +51,15 @@ def test_the_check_names_each_problem_with_its_field(monkeypatch, capsys, overri
     err = capsys.readouterr().err
     assert re.search(message, err), err
     assert "all checks passed" not in err
+
+
+def test_the_check_refuses_a_lower_is_better_metric_the_task_does_not_give(monkeypatch, capsys):
+    import dataclasses
+
+    from benchmarl_mates.tasks import registry
+
+    profile = dataclasses.replace(registry.PROFILES["vmas/navigation"], lower_is_better=("steps", "collisions"))
+    monkeypatch.setitem(registry.PROFILES, "vmas/navigation", profile)
+    assert main(["task=vmas/navigation"]) == 1
+    err = capsys.readouterr().err
+    assert "TaskProfile.lower_is_better names ['steps'], which episode_metrics does not give" in err, err

@@ -1,5 +1,5 @@
 """solo.select / expert.select: a prerequisite run keeps its last checkpoint, or the one of
-its best evaluation (by mean episode return)."""
+its best evaluation (by mean episode return, or by the task's headline metric)."""
 import json
 from pathlib import Path
 from types import SimpleNamespace
@@ -9,7 +9,7 @@ import torch
 from tensordict import TensorDict
 
 from benchmarl_mates.compose import experiment_from_overrides
-from benchmarl_mates.prerequisites.selection import BestEvaluationCheckpoint, evaluation_return
+from benchmarl_mates.prerequisites.selection import BestEvaluationCheckpoint, evaluation_return, Headline
 from conftest import ci_overrides, solo_run
 
 
@@ -51,6 +51,27 @@ def test_the_best_evaluation_is_kept_and_the_others_removed(tmp_path):
     assert keeper.selected == {"frames": 1200, "evaluation_return": pytest.approx(6.0)}
 
 
+def _steps(episode, config):
+    """A fake headline: the episode's length."""
+    return {"steps": torch.tensor(float(episode.batch_size[0]))}
+
+
+@pytest.mark.parametrize("lower_is_better, kept", [(True, 1200), (False, 1800)])
+def test_best_headline_keeps_the_evaluation_of_best_headline_not_of_best_return(tmp_path, lower_is_better, kept):
+    experiment = FakeExperiment(folder_name=tmp_path, total_frames=0, group_map={"agents": ["agent_0"]},
+                                task=SimpleNamespace(config={}))
+    keeper = BestEvaluationCheckpoint(Headline("steps", _steps, lower_is_better))
+    keeper.experiment = experiment
+    # (frames, per-step reward, episode length): the best return (1800: 5 x 4) is the longest episode
+    for frames, reward, length in ((600, 1.0, 3), (1200, 0.5, 2), (1800, 5.0, 4), (2400, 0.1, 2)):
+        experiment.total_frames = frames
+        keeper.on_evaluation_end([rollout([reward] * length, done_at=length - 1)])
+    assert [p.name for p in (tmp_path / "checkpoints").iterdir()] == [f"checkpoint_{kept}.pt"]
+    assert keeper.selected["frames"] == kept and keeper.selected["headline"] == "steps"
+    assert keeper.selected["headline_value"] == {1200: 2.0, 1800: 4.0}[kept]
+    assert keeper.selected["evaluation_return"] == pytest.approx({1200: 2.0, 1800: 40.0}[kept])
+
+
 def test_solo_phase_keeps_its_best_evaluation(tmp_path):
     best = solo_run(tmp_path, cache=tmp_path / "cache", select="best")
     last = solo_run(tmp_path)  # the session's cached solo phase
@@ -68,8 +89,22 @@ def test_solo_phase_keeps_its_best_evaluation(tmp_path):
     assert experiment.model_config.checkpoint == str(checkpoint)  # the MATES run loads the kept one
 
 
+def test_a_solo_phase_by_headline_keeps_the_evaluation_of_fewest_steps_to_complete(tmp_path):
+    by_return = solo_run(tmp_path, cache=tmp_path / "cache", select="best")
+    by_headline = solo_run(tmp_path, cache=tmp_path / "cache", select="best_headline")
+    assert by_headline.key() != by_return.key()
+    checkpoint = by_headline.checkpoint()
+    selected = json.loads((by_headline.folder / "run.json").read_text())["selected"]
+    assert selected["headline"] == "steps_to_complete" and Path(checkpoint).name == f"checkpoint_{selected['frames']}.pt"
+    # the solo run's own evaluations (BenchMARL's csv logger: iteration, value), one per 600 frames
+    (scalars,) = by_headline.folder.glob("*/*/scalars")
+    steps = [float(line.split(",")[1]) for line in (scalars / "eval_agents_steps_to_complete.csv").read_text().split()]
+    fewest = min(range(len(steps)), key=steps.__getitem__)  # the earlier of a tie
+    assert selected["frames"] == 600 * (fewest + 1) and selected["headline_value"] == pytest.approx(steps[fewest])
+
+
 def test_an_unknown_selection_names_the_choices(tmp_path):
-    with pytest.raises(ValueError, match=r"solo.select must be one of \('last', 'best'\), got 'top'"):
+    with pytest.raises(ValueError, match=r"solo.select must be one of \('last', 'best', 'best_headline'\), got 'top'"):
         experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", "solo.select=top"))
 
 

@@ -30,8 +30,9 @@ from benchmarl_mates.option_checks import check_algorithm, check_experiment, tra
 from benchmarl_mates.prerequisites.cache import (
     CACHE_VARIABLE, CacheEntry, check_cache_dir, default_cache_dir, is_out_of_space, saved_bytes,
 )
-from benchmarl_mates.prerequisites.selection import BestEvaluationCheckpoint, check_selection
+from benchmarl_mates.prerequisites.selection import BestEvaluationCheckpoint, check_selection, Headline
 from benchmarl_mates.tasks.profile import acts_continuous
+from benchmarl_mates.tasks.registry import profile_of
 
 #: Experiment fields that change where and how a run is logged, not its weights.
 _NOT_IN_KEY = {
@@ -111,7 +112,8 @@ class PrerequisiteRun:
         cache_dir: where runs are kept.
         cache_setting: the setting that chose ``cache_dir``, as the errors name it.
         retrain: train again even if the cache holds the run.
-        select: which checkpoint the run keeps, ``last`` or ``best`` (of its evaluations;
+        select: which checkpoint the run keeps, ``last``, ``best`` (of its evaluations, by
+            return) or ``best_headline`` (by the task's headline metric;
             ``prerequisites/selection.py``).
     """
 
@@ -130,16 +132,23 @@ class PrerequisiteRun:
 
     def __post_init__(self):
         check_selection(self.select, self.kind)
-        if self.select == "best" and not self.experiment_config.evaluation:
+        if self.select != "last" and not self.experiment_config.evaluation:
             raise ValueError(
-                f"{self.kind}.select=best picks the checkpoint of the {self.kind} run's best "
+                f"{self.kind}.select={self.select} picks the checkpoint of the {self.kind} run's best "
                 "evaluation, but experiment.evaluation is off: set experiment.evaluation=true "
                 f"(or +{self.kind}.experiment.evaluation=true), or {self.kind}.select=last."
             )
+        if self.select == "best_headline":
+            self.headline()  # a task without a profile has no headline: stops here
         check_experiment(self.experiment_config, f"{self.kind}.experiment")
         check_algorithm(self.algorithm_config, f"{self.kind}.algorithm")
         trained_frames(self.experiment_config, self.algorithm_config.on_policy(), f"{self.kind}.experiment",
                        f"The {self.kind} run")
+
+    def headline(self) -> Headline:
+        """The task's headline metric, as ``select=best_headline`` judges evaluations by it."""
+        profile = profile_of(self.task_name)
+        return Headline(profile.headline, profile.episode_metrics, profile.headline in profile.lower_is_better)
 
     def continuous_actions(self) -> bool:
         """The action type the run acts in (``tasks.profile.acts_continuous``)."""
@@ -278,7 +287,9 @@ class PrerequisiteRun:
             f"{self.task_name} -> {self.folder}",
             flush=True,
         )
-        selection = BestEvaluationCheckpoint() if self.select == "best" else None
+        selection = None
+        if self.select != "last":
+            selection = BestEvaluationCheckpoint(self.headline() if self.select == "best_headline" else None)
         try:
             try:  # the disk may fill while the experiment sets up (its logger) or runs
                 experiment = self._trained_experiment(scratch, selection)
@@ -289,7 +300,7 @@ class PrerequisiteRun:
             checkpoints = sorted(scratch.glob("*/checkpoints/checkpoint_*.pt"))
             if selection is not None and selection.selected is None:
                 raise RuntimeError(
-                    f"{self.kind}.select=best kept no checkpoint: the {self.kind} run in "
+                    f"{self.kind}.select={self.select} kept no checkpoint: the {self.kind} run in "
                     f"{scratch} made no evaluation; set experiment.evaluation_interval to at "
                     f"most its frames, or {self.kind}.select=last."
                 )
@@ -316,8 +327,16 @@ class PrerequisiteRun:
         chosen = manifest.get("selected")
         print(
             f"[benchmarl-mates] {self.kind} checkpoint: {checkpoint}"
-            + (f" (best evaluation: return {chosen['evaluation_return']:.3f} at {chosen['frames']} "
-               f"of {manifest['frames']} frames)" if chosen else ""),
+            + (f" (best evaluation: {_judged(chosen)} at {chosen['frames']} of {manifest['frames']} frames)"
+               if chosen else ""),
             flush=True,
         )
         return checkpoint
+
+
+def _judged(selected: Dict[str, Any]) -> str:
+    """What picked a ``best`` checkpoint: its headline metric (if it chose) and its return."""
+    shown = f"return {selected['evaluation_return']:.3f}"
+    if "headline" in selected:
+        shown = f"{selected['headline']} {selected['headline_value']:.3f}, {shown}"
+    return shown

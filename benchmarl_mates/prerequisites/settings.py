@@ -60,8 +60,9 @@ class RunSettings:
         cache_dir: the cache (``None``: ``$BENCHMARL_MATES_CACHE`` or
             ``~/.cache/benchmarl_mates``).
         retrain: train the run again even if it is cached.
-        select: which checkpoint the run keeps: ``last`` (BenchMARL's checkpoint at end) or
-            ``best`` (of its evaluations, by mean return; ``prerequisites/selection.py``).
+        select: which checkpoint the run keeps: ``last`` (BenchMARL's checkpoint at end),
+            ``best`` (of its evaluations, by mean return) or ``best_headline`` (by the task's
+            headline metric; ``prerequisites/selection.py``).
         policy: ``solo`` only: a solo policy trained outside BenchMARL, a TorchScript file or
             ``package.module:function`` (``models/external_network.py``); no solo phase runs.
         critic: ``solo`` only, with ``policy``: its critic likewise (``None``: the critic is

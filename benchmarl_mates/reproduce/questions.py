@@ -26,9 +26,11 @@ from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
 
 from benchmarl_mates.intervals import mean_ci95
+from benchmarl_mates.tasks.registry import PROFILES
 
-#: where lower is better; every other metric is higher-is-better
-LOWER_IS_BETTER = ("steps_to_complete", "collisions")
+#: where lower is better in the shipped tasks' profiles (TaskProfile.lower_is_better); every
+#: other metric is higher-is-better
+LOWER_IS_BETTER = tuple(sorted({name for profile in PROFILES.values() for name in profile.lower_is_better}))
 
 
 @dataclass(frozen=True)

@@ -46,6 +46,8 @@ class TaskProfile:
         episode_metrics: one evaluation episode -> the paper's metrics of it
             (``tasks/metrics.py``).
         headline: the name of the paper's metric among them (the one its figures plot).
+        lower_is_better: the names among them where a lower value is better (Navigation's
+            steps and collisions); every other metric is higher-is-better.
         team_key: the task config field that holds the team size.
         eval_team_sizes: the team sizes of the paper's team-size figures.
         fields: ``{field: rule}`` of the task config (rules of ``option_checks.RULES``, or
@@ -69,6 +71,7 @@ class TaskProfile:
     solo_network: Callable[[], Dict[str, Any]]
     episode_metrics: EpisodeMetrics
     headline: str
+    lower_is_better: Tuple[str, ...] = ()
     team_key: str = "n_agents"
     eval_team_sizes: Tuple[int, ...] = (2, 4, 8, 12, 16)
     fields: Mapping[str, Any] = field(default_factory=dict)

@@ -11,6 +11,7 @@ algorithm: {}
 cache_dir: null
 # Train the expert again even if it is cached
 retrain: false
-# Which checkpoint the expert keeps: last (BenchMARL's checkpoint at end) or best (the one of
-# its best evaluation, by mean episode return; for runs that learn and then lose it)
+# Which checkpoint the expert keeps: last (BenchMARL's checkpoint at end), best (the one of
+# its best evaluation, by mean episode return; for runs that learn and then lose it) or
+# best_headline (likewise, by the task's headline metric: Navigation's steps to complete)
 select: last

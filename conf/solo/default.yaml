@@ -13,8 +13,9 @@ algorithm: {}
 cache_dir: null
 # Train the solo phase again even if the cache holds it
 retrain: false
-# Which checkpoint the solo phase keeps: last (BenchMARL's checkpoint at end) or best (the one of
-# its best evaluation, by mean episode return; for runs that learn and then lose it)
+# Which checkpoint the solo phase keeps: last (BenchMARL's checkpoint at end), best (the one of
+# its best evaluation, by mean episode return; for runs that learn and then lose it) or
+# best_headline (likewise, by the task's headline metric: Navigation's steps to complete)
 select: last
 # A solo policy trained outside BenchMARL (no solo phase): a TorchScript file (torch.jit.save) or a
 # factory package.module:function returning a torch.nn.Module (README: "A frozen policy from outside BenchMARL")

@@ -45,6 +45,7 @@ TASK = MatesTask(
         solo_network=benchmarl_mlp,  # BenchMARL's MLP [256, 256]
         episode_metrics=navigation_episode,  # steps to complete, completion, collisions
         headline="steps_to_complete",
+        lower_is_better=("steps_to_complete", "collisions"),  # solo.select=best_headline minimises steps
         neighbours=navigation_neighbours,  # N_i: the 12 agent-lidar rays after o_i's 6 features
         # task.<field> checked before the env is built (rules: benchmarl_mates.option_checks.RULES)
         fields={"max_steps": "count", "n_agents": "count", "spawn": "positive", "lidar_range": "positive"},
