@@ -40,26 +40,22 @@ def comparisons():
     # MATES-NH's 600k runs had solo phases of their own: each side against its own Solo
     yield Comparison("RQ4", label, "steps_to_complete", mates600k, side("nav600k_more_fig3", nav600k, "MATES-NH"), solo600k,
                      references=(solo600k, side("nav600k_more_fig3", nav600k, "Solo")))
-    # Discovery's long cell (600k, 3 seeds) has MATES, Solo and Classic MARL: RQ1, RQ2 there, RQ3, RQ4 at 60k
-    disc, disc600k = "IPPO vmas/discovery_lidar", "IPPO vmas/discovery_lidar, 600,000 frames"
-    mates600k, solo600k = side("long_ippo_discovery", disc600k, "MATES"), side("long_ippo_discovery", disc600k, "Solo")
-    label = "IPPO Discovery, 600k (RQ3, RQ4: 60k)"
-    yield Comparison("RQ1", label, "targets_covered", mates600k, side("long_ippo_discovery", disc600k, "Classic MARL"),
-                     solo600k)
-    yield Comparison("RQ2", label, "targets_covered", mates600k, solo600k, solo600k)
-    mates, solo = side("discovery_ippo_fig3", disc, "MATES"), side("discovery_ippo_fig3", disc, "Solo")
-    yield Comparison("RQ3", label, "targets_covered", side("discovery_ippo_fig4", disc, "MATES"),
-                     side("discovery_ippo_fig4", disc, "Adapter-only"), side("discovery_ippo_fig4", disc, "Solo"))
-    yield Comparison("RQ4", label, "targets_covered", mates, side("discovery_ippo_fig3", disc, "MATES-NH"), solo)
+    # each cell: its name in the figure folders, its label, metric, Fig. 3 and Fig. 4 folders, and where RQ1-RQ2
+    # read MATES, Solo and Classic MARL if a longer budget has them at 3 seeds: (folder, its name there)
     cells = [
-        ("IPPO pogema/lifelong", "IPPO POGEMA, 7.5k (4 agents, 12x12)", "throughput", "pogema_ippo_fig3", "pogema_ippo_fig4"),
-        ("ISAC vmas/navigation", "ISAC Navigation, 60k", "steps_to_complete", "isac_fig3", "isac_fig4"),
-        ("ISAC vmas/discovery_lidar", "ISAC Discovery, 60k", "targets_covered", "isac_fig3", "isac_fig4"),
+        ("IPPO vmas/discovery_lidar", "IPPO Discovery, 600k (RQ3, RQ4: 60k)", "targets_covered", "discovery_ippo_fig3",
+         "discovery_ippo_fig4", ("long_ippo_discovery", "IPPO vmas/discovery_lidar, 600,000 frames")),
+        ("IPPO pogema/lifelong", "IPPO POGEMA, 7.5k (4 agents, 12x12)", "throughput", "pogema_ippo_fig3", "pogema_ippo_fig4",
+         None),
+        ("ISAC vmas/navigation", "ISAC Navigation, 60k", "steps_to_complete", "isac_fig3", "isac_fig4", None),
+        ("ISAC vmas/discovery_lidar", "ISAC Discovery, 60k", "targets_covered", "isac_fig3", "isac_fig4", None),
     ]
-    for cell, label, metric, baselines, ablations in cells:
+    for cell, label, metric, baselines, ablations, longest in cells:
         mates, solo = side(baselines, cell, "MATES"), side(baselines, cell, "Solo")
-        yield Comparison("RQ1", label, metric, mates, side(baselines, cell, "Classic MARL"), solo)
-        yield Comparison("RQ2", label, metric, mates, solo, solo)
+        folder, name = longest or (baselines, cell)
+        mates_longest, solo_longest = side(folder, name, "MATES"), side(folder, name, "Solo")
+        yield Comparison("RQ1", label, metric, mates_longest, side(folder, name, "Classic MARL"), solo_longest)
+        yield Comparison("RQ2", label, metric, mates_longest, solo_longest, solo_longest)
         yield Comparison("RQ3", label, metric, side(ablations, cell, "MATES"), side(ablations, cell, "Adapter-only"),
                          side(ablations, cell, "Solo"))
         yield Comparison("RQ4", label, metric, mates, side(baselines, cell, "MATES-NH"), solo)
