@@ -794,6 +794,7 @@ def test_a_damaged_resume_checkpoint_is_set_aside_and_costs_add_over_attempts(tm
     assert aside.is_file()
     status = json.loads((folder / "status.json").read_text())
     assert status["train_done"] and status["train_attempts"] == 2 and status["train_wall_s"] > 100
+    assert len(status["train_machines"]) == 2  # the killed attempt's and this one's
     assert status["damaged_checkpoints"] == [str(aside)]
 
 

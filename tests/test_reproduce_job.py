@@ -30,6 +30,9 @@ def test_a_sweep_trains_records_skips_and_goes_on_after_a_failure(tmp_path):
     status = json.loads((classic / "status.json").read_text())
     assert status["train_done"] and status["team_sizes_done"] and status["trained"]
     assert status["train_wall_s"] > 0 and 0 < status["train_cpu_s"] < 4 * status["train_wall_s"]
+    (machine,) = status["train_machines"]  # one attempt, at reproduce.threads (1)
+    assert machine["torch_threads"] == 1 and machine["cores"] == os.cpu_count() and machine["cpu"]
+    assert len(status["team_sizes_machines"]) == 1
     results = json.loads((classic / "team_sizes.json").read_text())
     assert sorted(results["metrics"]) == ["2", "4"]  # the ci scale's team sizes
     assert not json.loads((runs / "algorithm=ippo,model=solo,seed=0,task=vmas/navigation" / "status.json").read_text())["trained"]

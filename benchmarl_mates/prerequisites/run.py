@@ -1,13 +1,14 @@
 """A prerequisite run: a BenchMARL experiment another run needs (MATES' solo phase; the
 expert of an expert-guided baseline), trained once and reused from a cache.
 
-A run is cached under a key made of everything that determines its weights (kind, task
+A run is cached under a key made of every setting that determines its weights (kind, task
 and task config, algorithm, actor and critic model configs, seed, training settings incl.
 frames). Its folder holds the BenchMARL run and ``run.json``, the record of what it was
 trained on: the checkpoint's path, the key fields, the per-agent observation and action
-shapes, the frames and the package version. The folder is a :class:`CacheEntry`
-(``cache.py``: atomic, waits for another process training the same run); a corrupt entry
-is reported with its path and trained again.
+shapes, the frames, the package version and the machine (CPU, torch threads and versions:
+not settings, so not in the key, though trained again elsewhere they change the weights).
+The folder is a :class:`CacheEntry` (``cache.py``: atomic, waits for another process
+training the same run); a corrupt entry is reported with its path and trained again.
 """
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ from benchmarl.environments import task_config_registry
 from benchmarl.experiment import Experiment, ExperimentConfig
 
 from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
+from benchmarl_mates.machine import machine_facts
 from benchmarl_mates.models.solo_network import model_config_from_dict
 from benchmarl_mates.option_checks import check_algorithm, check_experiment, trained_frames
 from benchmarl_mates.prerequisites.cache import (
@@ -315,6 +317,7 @@ class PrerequisiteRun:
                 "action": spec_shapes(experiment.action_spec),
                 "frames": experiment.total_frames,
                 "devices": {d: str(getattr(self.experiment_config, d)) for d in DEVICE_FIELDS},
+                "machine": machine_facts(),
                 **({"selected": selection.selected} if selection is not None else {}),
                 "package_version": version("benchmarl-mates"),
             }

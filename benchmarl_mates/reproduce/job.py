@@ -14,7 +14,9 @@ exactly as ``benchmarl.run`` at the chosen ``scale=ci|mini|paper``, then
 
 ``status.json`` holds the state (running, done, failed with the error), host, pid, the
 wall and CPU time (this process, all its threads) of each step summed over every attempt
-(a killed attempt's as of its last checkpoint), and the settings each step was done with;
+(a killed attempt's as of its last checkpoint), the machine of each attempt
+(``<step>_machines``: CPU, torch threads and versions, ``benchmarl_mates.machine``) and the
+settings each step was done with;
 ``python -m benchmarl_mates.reproduce.progress`` reads it. A record that cannot be read is
 refused with its path, never taken for none. A failed run is recorded and printed, not
 raised, so the other runs of a sweep go on (the launchers stop a sweep at its first
@@ -54,6 +56,7 @@ from benchmarl.hydra_config import (
 from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
 from benchmarl_mates.evaluate import evaluate_team_sizes, latest_checkpoint, run_overrides, write_results
+from benchmarl_mates.machine import machine_facts
 from benchmarl_mates.option_checks import check_option
 from benchmarl_mates.reproduce.resume import (
     checkpoint_frames,
@@ -264,8 +267,10 @@ def step(folder: Path, name: str, action, settings: Optional[Dict[str, Any]] = N
         if killed:
             costs = {"wall_s": costs["wall_s"] + killed["wall_s"], "cpu_s": costs["cpu_s"] + killed["cpu_s"],
                      "attempts": costs["attempts"] + 1}
+    machines = [*(status.get(f"{name}_machines") or []), machine_facts()]  # one per attempt
     write_status(folder, state=f"running {name}", started=time.time(), failed_step=None, error=None, traceback=None,
-                 **{f"{name}_done": False, f"{name}_earlier": costs, f"{name}_attempt": None})
+                 **{f"{name}_done": False, f"{name}_earlier": costs, f"{name}_attempt": None,
+                    f"{name}_machines": machines})
     start, cpu_start = time.perf_counter(), time.process_time()
     try:
         fields = action() or {}
