@@ -29,10 +29,12 @@ def cpu_model() -> str:
 
 
 def machine_facts() -> Dict[str, Any]:
-    """Host, CPU model, cores, torch's intra-op threads now, torch, Python and OS versions."""
+    """Host, CPU model, the vector instructions torch's CPU kernels use (``AVX2``,
+    ``AVX512``, ...), cores, torch's intra-op threads now, torch, Python and OS versions."""
     return {
         "host": platform.node(),
         "cpu": cpu_model(),
+        "cpu_capability": torch.backends.cpu.get_cpu_capability(),
         "cores": os.cpu_count(),
         "torch_threads": torch.get_num_threads(),
         "torch": torch.__version__,

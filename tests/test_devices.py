@@ -94,6 +94,7 @@ def test_the_cache_key_ignores_the_devices_and_says_where_the_entry_trained(tmp_
     # not in the key, but recorded: a solo phase trained again elsewhere is another draw
     assert record["machine"]["torch_threads"] == torch.get_num_threads()
     assert record["machine"]["torch"] == torch.__version__ and record["machine"]["cpu"]
+    assert record["machine"]["cpu_capability"] == torch.backends.cpu.get_cpu_capability()
 
 
 def test_buffers_follow_benchmarls_rule_on_another_buffer_device(tmp_path):
