@@ -1,0 +1,9 @@
+- scale=long
+- reproduce.figure=fig3
+- algorithm=ippo
+- task=vmas/discovery_lidar
+- task.n_agents=8
+- model=finetune
+- seed=1
+- reproduce.out=/work/results
+- reproduce.threads=1
