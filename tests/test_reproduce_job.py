@@ -173,3 +173,24 @@ def test_the_lane_skips_the_runs_already_committed_to_the_repository():
     assert find_run(runs, base + ["model=mates", "seed=7"]) is None
     with pytest.raises(FileNotFoundError, match="not a complete copy"):
         commit_of(runs)
+
+
+def test_a_resumed_runs_cost_from_an_older_record_is_not_counted_as_the_whole_run(tmp_path):
+    # packages before 9bb8d5f recorded a resumed run's last attempt only: 5 min of a 63-min run
+    from types import SimpleNamespace
+
+    from benchmarl_mates.reproduce.aggregate import run_costs
+
+    def run(seed, **status):
+        return SimpleNamespace(cell="IPPO vmas/discovery_lidar", method="Full fine-tuning", seed=seed,
+                               status={"train_wall_s": 3000.0, "train_cpu_s": 2900.0, "team_sizes_wall_s": 40.0,
+                                       "team_sizes_cpu_s": 39.0, "iterations_s": 3789.5, **status})
+
+    old = run(0, train_wall_s=315.0, train_cpu_s=311.0, resumed_from=[{"checkpoint": "c.pt", "at": 0}])
+    now = run(1, train_attempts=2, resumed_from=[{"checkpoint": "c.pt", "at": 0}])  # costs add up over attempts
+    lines = run_costs([old, now, run(2)], tmp_path)
+    rows = (tmp_path / "costs.csv").read_text().splitlines()
+    assert rows[1].split(",")[3:] == ["", "", "40.0", "39.0"]  # training left blank, the evaluation kept
+    assert rows[2].split(",")[3:5] == ["3000.0", "2900.0"] and rows[3].split(",")[3:5] == ["3000.0", "2900.0"]
+    assert "| Full fine-tuning | 3 | 50.0 / 50.0 / 50.0 |" in "\n".join(lines)  # 315 s is not its minimum
+    assert "not counted for 1 run(s)" in lines[-1] and "Full fine-tuning seed 0: 63.2" in lines[-1]

@@ -289,12 +289,21 @@ def team_size_curves(runs: List[Run], out: Path, figure: str) -> List[list]:
     return rows
 
 
+def last_attempt_only(status: Dict) -> bool:
+    """Whether a run's recorded training cost is its last attempt's only: resumed after a
+    kill under a package before 9bb8d5f, whose records kept no earlier attempt's cost."""
+    return bool(status.get("resumed_from")) and "train_attempts" not in status
+
+
 def run_costs(runs: List[Run], out: Path) -> List[str]:
     """``costs.csv`` (each run's wall and CPU seconds of training and of the team-size
-    evaluation, as its ``status.json`` records them; CPU blank where not recorded) and the
-    table.md lines: per cell and method, min / median / max over its runs."""
+    evaluation, as its ``status.json`` records them; CPU blank where not recorded, training
+    blank where the record holds only a resumed run's last attempt) and the table.md lines:
+    per cell and method, min / median / max over its runs."""
     fields = [f"{step}_{kind}_s" for step in ("train", "team_sizes") for kind in ("wall", "cpu")]
-    rows = [[r.cell, r.method, r.seed, *(r.status.get(field, "") for field in fields)] for r in runs]
+    unknown = [r for r in runs if last_attempt_only(r.status)]
+    rows = [[r.cell, r.method, r.seed, *("" if r in unknown and field.startswith("train_") else r.status.get(field, "")
+                                         for field in fields)] for r in runs]
     _write_csv(out / "costs.csv", ["cell", "method", "seed", *fields], rows)
     grouped: Dict[Tuple[str, str], List[list]] = defaultdict(list)
     for row in rows:
@@ -309,6 +318,11 @@ def run_costs(runs: List[Run], out: Path) -> List[str]:
     for (cell, method), costs in sorted(grouped.items()):
         train_wall, train_cpu, sizes_wall, _ = zip(*costs)
         lines.append(f"| {cell} | {method} | {len(costs)} | {spread(train_wall)} | {spread(train_cpu)} | {spread(sizes_wall)} |")
+    if unknown:
+        named = "; ".join(f"{r.method} seed {r.seed}: {r.status.get('iterations_s', 0) / 60:.1f}" for r in unknown)
+        lines += ["", f"Training cost not counted for {len(unknown)} run(s) resumed after a kill under a package "
+                  "before 9bb8d5f: their record holds only the last attempt's. BenchMARL's iteration time over "
+                  f"every attempt, in minutes (without set-up): {named}."]
     return lines
 
 
