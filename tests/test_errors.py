@@ -759,6 +759,7 @@ def test_a_finished_evaluation_rerun_with_other_sizes_is_done_again_not_skipped(
     assert sorted(results) == ["2", "4"] and results["4"]["completion"]["n"] == 3
     status = json.loads((folder / "status.json").read_text())
     assert status["team_sizes_settings"] == {"sizes": [2, 4], "episodes": 3, "seed": 1000}
+    assert len(status["team_sizes_machines"]) == 1  # the attempts at these settings, as its costs count them
     same = _job(tmp_path, "model=solo", "reproduce.figure=fig3", "reproduce.team_sizes=[2,4]", "reproduce.episodes=3")
     assert "team_sizes done before, skipped" in same.stdout
 

@@ -253,6 +253,7 @@ def step(folder: Path, name: str, action, settings: Optional[Dict[str, Any]] = N
     (``False``: it failed, recorded and printed)."""
     status = read_status(folder)
     costs = {"wall_s": 0.0, "cpu_s": 0.0, "attempts": 0}
+    machines = []  # the machine of each attempt started at these settings, killed ones included
     if status.get(f"{name}_done"):
         done_with = recorded(folder, status)
         if settings is None or done_with == settings:
@@ -263,11 +264,12 @@ def step(folder: Path, name: str, action, settings: Optional[Dict[str, Any]] = N
         print(f"[reproduce] {name} was done with other settings ({changed}): done again: {folder}", flush=True)
     else:
         costs = dict(status.get(f"{name}_earlier") or costs)
+        machines = list(status.get(f"{name}_machines") or [])
         killed = status.get(f"{name}_attempt")  # an attempt killed after a checkpoint: its cost so far
         if killed:
             costs = {"wall_s": costs["wall_s"] + killed["wall_s"], "cpu_s": costs["cpu_s"] + killed["cpu_s"],
                      "attempts": costs["attempts"] + 1}
-    machines = [*(status.get(f"{name}_machines") or []), machine_facts()]  # one per attempt
+    machines.append(machine_facts())
     write_status(folder, state=f"running {name}", started=time.time(), failed_step=None, error=None, traceback=None,
                  **{f"{name}_done": False, f"{name}_earlier": costs, f"{name}_attempt": None,
                     f"{name}_machines": machines})
