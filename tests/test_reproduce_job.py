@@ -1,4 +1,5 @@
 """The reproduce job as a Hydra multirun: run folders, status, skipping, failures, progress."""
+import csv
 import json
 import re
 import os
@@ -76,6 +77,13 @@ def test_aggregate_pools_seeds_into_the_table_and_figure(tmp_path):
     assert [tuple(line.split(",")[1:3]) for line in returns[1:]] == [
         ("Classic MARL", "return"), ("Classic MARL", "steps_to_complete")]
     assert re.search(r"\| IPPO vmas/navigation \| Classic MARL \| return \| -?[\d.]+ \| [\d.]+ \| 2 \| 4 \|", curves), curves
+    # each seed's mean beside the pooled one: weighted by its episodes, they pool back to it
+    with open(tmp_path / "fig2" / "returns_by_seed.csv") as f:
+        by_seed = [row for row in csv.DictReader(f) if row["metric"] == "return"]
+    assert [(row["method"], row["seed"]) for row in by_seed] == [("Classic MARL", "0"), ("Classic MARL", "1")]
+    pooled_return = float(returns[1].split(",")[3])
+    assert sum(float(r["mean"]) * int(r["n"]) for r in by_seed) / sum(int(r["n"]) for r in by_seed) == pytest.approx(
+        pooled_return)
     # a method that trains nothing has its one evaluation
     assert re.search(r"\| IPPO vmas/navigation \| Random policy \| return \| -?[\d.]+ \| [\d.]+ \| 2 \| 4 \|", table), table
 

@@ -330,7 +330,7 @@ def objective_beside_metric(runs: List[Run], out: Path) -> List[str]:
     """``returns.csv`` and the table.md lines: what the algorithm optimised (BenchMARL's
     episode return, summed over the episode, mean over agents) beside the task's headline
     metric, both from each run's last evaluation during training (the training team size),
-    pooled over seeds x episodes as the figures are."""
+    pooled over seeds x episodes as the figures are; ``returns_by_seed.csv`` each seed's mean."""
     pooled: Dict[Tuple[str, str], Dict[str, Dict[int, List[float]]]] = defaultdict(lambda: defaultdict(dict))
     for run in runs:
         steps = evaluation_steps(run.experiment)
@@ -343,6 +343,10 @@ def objective_beside_metric(runs: List[Run], out: Path) -> List[str]:
     rows = [[cell, method, metric, *_summary(by_seed)]
             for (cell, method), metrics in sorted(pooled.items()) for metric, by_seed in metrics.items()]
     _write_csv(out / "returns.csv", ["cell", "method", "metric", *SUMMARY], rows)
+    _write_csv(out / "returns_by_seed.csv", ["cell", "method", "metric", "seed", "mean", "n"],
+               [[cell, method, metric, seed, statistics.fmean(values), len(values)]
+                for (cell, method), metrics in sorted(pooled.items()) for metric, by_seed in metrics.items()
+                for seed, values in sorted(by_seed.items())])
     lines = ["", "What the algorithm optimised beside the task's metric: the episode return (per agent, summed over "
              "the episode) and the headline metric at each run's last evaluation during training (training team size):",
              "", "| cell | method | metric | mean | 95% CI | seeds | n |", "|---" * 7 + "|"]
