@@ -1,0 +1,11 @@
+- scale=long
+- reproduce.figure=fig3
+- algorithm=isac
+- task=vmas/navigation
+- task.n_agents=8
+- model=mates
+- model.lr=1e-5
+- critic_model.lr=5e-4
+- seed=2
+- reproduce.out=/work/results
+- reproduce.threads=1
