@@ -1,0 +1,9 @@
+- scale=long
+- reproduce.figure=fig3
+- algorithm=isac
+- task=vmas/navigation
+- task.n_agents=8
+- model=layers/mlp
+- seed=2
+- reproduce.out=/work/results
+- reproduce.threads=1
