@@ -47,7 +47,8 @@ def comparisons():
          "discovery_ippo_fig4", ("long_ippo_discovery", "IPPO vmas/discovery_lidar, 600,000 frames")),
         ("IPPO pogema/lifelong", "IPPO POGEMA, 7.5k (4 agents, 12x12)", "throughput", "pogema_ippo_fig3", "pogema_ippo_fig4",
          None),
-        ("ISAC vmas/navigation", "ISAC Navigation, 60k", "steps_to_complete", "isac_fig3", "isac_fig4", None),
+        ("ISAC vmas/navigation", "ISAC Navigation, 600k (RQ3, RQ4: 60k)", "steps_to_complete", "isac_fig3", "isac_fig4",
+         ("long_isac_navigation", "ISAC vmas/navigation, 600,000 frames")),
         ("ISAC vmas/discovery_lidar", "ISAC Discovery, 60k", "targets_covered", "isac_fig3", "isac_fig4", None),
     ]
     for cell, label, metric, baselines, ablations, longest in cells:
