@@ -66,6 +66,16 @@ def test_aggregate_pools_seeds_into_the_table_and_figure(tmp_path):
     assert all(float(v) > 0 for line in costs[1:] for v in line.split(",")[3:]), costs
     assert re.search(r"\| IPPO vmas/navigation \| Random policy \| 2 \| [\d.]+ / [\d.]+ / [\d.]+ \|", table), table
     assert (tmp_path / "fig4" / "fig4.png").stat().st_size > 0
+    # each seed's mean per team size: weighted by its episodes, they pool back to the figure's point
+    with open(tmp_path / "fig4" / "team_sizes.csv") as f:
+        points = {(r["metric"], r["n_agents"]): r for r in csv.DictReader(f) if r["method"] == "Random policy"}
+    with open(tmp_path / "fig4" / "team_sizes_by_seed.csv") as f:
+        seeds = [r for r in csv.DictReader(f) if r["method"] == "Random policy"]
+    assert {(r["metric"], r["n_agents"]) for r in seeds} == set(points)
+    for (metric, size), point in points.items():
+        rows = [r for r in seeds if (r["metric"], r["n_agents"]) == (metric, size)]
+        assert [r["seed"] for r in rows] == ["0", "1"] and sum(int(r["n"]) for r in rows) == int(point["n"])
+        assert sum(float(r["mean"]) * int(r["n"]) for r in rows) / int(point["n"]) == pytest.approx(float(point["mean"]))
     curves = aggregate("fig2", runs, tmp_path / "fig2").read_text()
     assert "| IPPO vmas/navigation | Classic MARL | steps_to_complete | 1,200 |" in curves  # the last evaluation
     # Fig. 2 in the paper's two halves; Classic MARL is a direct baseline; no tries, no variants figure

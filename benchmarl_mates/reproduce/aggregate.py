@@ -255,8 +255,9 @@ def training_curves(runs: List[Run], out: Path) -> List[list]:
 
 
 def team_size_curves(runs: List[Run], out: Path, figure: str) -> List[list]:
-    """Fig. 3/4: ``raw.csv``, ``team_sizes.csv``, ``table.md``, ``<figure>.png``; every
-    metric of the task (the headline first), one row of subplots each."""
+    """Fig. 3/4: ``raw.csv``, ``team_sizes.csv``, ``team_sizes_by_seed.csv`` (each seed's
+    mean per team size), ``table.md``, ``<figure>.png``; every metric of the task (the
+    headline first), one row of subplots each."""
     pooled: Dict[Tuple[str, str, str], Dict[int, Dict[int, List[float]]]] = defaultdict(
         lambda: defaultdict(lambda: defaultdict(list)))
     raw = []
@@ -277,6 +278,11 @@ def team_size_curves(runs: List[Run], out: Path, figure: str) -> List[list]:
         panels[(metric, cell)][method] = [(size, summary[0], summary[1]) for size, summary in summaries]
         rows += [[cell, method, metric, size, *summary] for size, summary in summaries]
     _write_csv(out / "team_sizes.csv", ["cell", "method", "metric", "n_agents", *SUMMARY], rows)
+    _write_csv(out / "team_sizes_by_seed.csv", ["cell", "method", "metric", "n_agents", "seed", "mean", "n"],
+               [[cell, method, metric, size, seed, statistics.fmean(values), len(values)]
+                for (cell, method, metric) in sorted(pooled, key=order)
+                for size, by_seed in sorted(pooled[(cell, method, metric)].items())
+                for seed, values in sorted(by_seed.items())])
     title = "Team sizes: " + ("baselines" if figure == "fig3" else "ablations") + " (mean, 95% CI)"
     tries = {r.method for r in runs if r.is_try}
     base = {r.method: r.base_method for r in runs}
