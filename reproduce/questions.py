@@ -40,27 +40,32 @@ def comparisons():
     # MATES-NH's 600k runs had solo phases of their own: each side against its own Solo
     yield Comparison("RQ4", label, "steps_to_complete", mates600k, side("nav600k_more_fig3", nav600k, "MATES-NH"), solo600k,
                      references=(solo600k, side("nav600k_more_fig3", nav600k, "Solo")))
-    # each cell: its name in the figure folders, its label, metric, Fig. 3 and Fig. 4 folders, and where RQ1-RQ2
-    # read MATES, Solo and Classic MARL if a longer budget has them at 3 seeds: (folder, its name there)
+    # each cell: its name in the figure folders, its label, metric, Fig. 3 and Fig. 4 folders, and the questions a
+    # longer budget answers at 3 seeds: question -> (that folder, the cell's name there); the others read the mini folders
+    discovery600k = ("long_ippo_discovery", "IPPO vmas/discovery_lidar, 600,000 frames")
+    isac600k = ("long_isac_navigation", "ISAC vmas/navigation, 600,000 frames")
     cells = [
         ("IPPO vmas/discovery_lidar", "IPPO Discovery, 600k (RQ3, RQ4: 60k)", "targets_covered", "discovery_ippo_fig3",
-         "discovery_ippo_fig4", ("long_ippo_discovery", "IPPO vmas/discovery_lidar, 600,000 frames")),
+         "discovery_ippo_fig4", {"RQ1": discovery600k, "RQ2": discovery600k}),
         ("IPPO pogema/lifelong", "IPPO POGEMA, 7.5k (4 agents, 12x12)", "throughput", "pogema_ippo_fig3", "pogema_ippo_fig4",
-         None),
+         {}),
         ("ISAC vmas/navigation", "ISAC Navigation, 600k (RQ3, RQ4: 60k)", "steps_to_complete", "isac_fig3", "isac_fig4",
-         ("long_isac_navigation", "ISAC vmas/navigation, 600,000 frames")),
-        ("ISAC vmas/discovery_lidar", "ISAC Discovery, 60k", "targets_covered", "isac_fig3", "isac_fig4", None),
+         {"RQ1": isac600k, "RQ2": isac600k}),
+        ("ISAC vmas/discovery_lidar", "ISAC Discovery, 60k", "targets_covered", "isac_fig3", "isac_fig4", {}),
     ]
-    for cell, label, metric, baselines, ablations, longest in cells:
-        mates, solo = side(baselines, cell, "MATES"), side(baselines, cell, "Solo")
-        folder, name = longest or (baselines, cell)
-        mates_longest, solo_longest = side(folder, name, "MATES"), side(folder, name, "Solo")
-        yield Comparison("RQ1", label, metric, mates_longest, side(folder, name, "Classic MARL"), solo_longest)
-        yield Comparison("RQ2", label, metric, mates_longest, solo_longest, solo_longest)
-        yield Comparison("RQ3", label, metric, side(ablations, cell, "MATES"), side(ablations, cell, "Adapter-only"),
-                         side(ablations, cell, "Solo"))
-        yield Comparison("RQ4", label, metric, mates, side(baselines, cell, "MATES-NH"), solo)
+    for cell, label, metric, baselines, ablations, longer in cells:
+        def sides(question, folder, *methods):
+            folder, name = longer.get(question, (folder, cell))
+            return [side(folder, name, method) for method in methods]
 
+        mates, classic, solo = sides("RQ1", baselines, "MATES", "Classic MARL", "Solo")
+        yield Comparison("RQ1", label, metric, mates, classic, solo)
+        mates, solo = sides("RQ2", baselines, "MATES", "Solo")
+        yield Comparison("RQ2", label, metric, mates, solo, solo)
+        mates, adapter_only, solo = sides("RQ3", ablations, "MATES", "Adapter-only", "Solo")
+        yield Comparison("RQ3", label, metric, mates, adapter_only, solo)
+        mates, mates_nh, solo = sides("RQ4", baselines, "MATES", "MATES-NH", "Solo")
+        yield Comparison("RQ4", label, metric, mates, mates_nh, solo)
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
