@@ -1,0 +1,8 @@
+- scale=long
+- reproduce.figure=fig3
+- algorithm=ippo
+- task=pogema/lifelong
+- model=layers/pogema_resnet
+- seed=2
+- reproduce.out=/work/results
+- reproduce.threads=1
