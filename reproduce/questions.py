@@ -44,11 +44,13 @@ def comparisons():
     # longer budget answers at 3 seeds: question -> (that folder, the cell's name there); the others read the mini folders
     discovery600k = ("long_ippo_discovery", "IPPO vmas/discovery_lidar, 600,000 frames")
     isac600k = ("long_isac_navigation", "ISAC vmas/navigation, 600,000 frames")
+    pogema30k = ("long_ippo_pogema", "IPPO pogema/lifelong, 30,000 frames")
+    pogema30k_ablations = ("long_ippo_pogema/fig4", pogema30k[1])
     cells = [
         ("IPPO vmas/discovery_lidar", "IPPO Discovery, 600k (RQ3, RQ4: 60k)", "targets_covered", "discovery_ippo_fig3",
          "discovery_ippo_fig4", {"RQ1": discovery600k, "RQ2": discovery600k}),
-        ("IPPO pogema/lifelong", "IPPO POGEMA, 7.5k (4 agents, 12x12)", "throughput", "pogema_ippo_fig3", "pogema_ippo_fig4",
-         {}),
+        ("IPPO pogema/lifelong", "IPPO POGEMA, 30k (4 agents, 12x12)", "throughput", "pogema_ippo_fig3", "pogema_ippo_fig4",
+         {"RQ1": pogema30k, "RQ2": pogema30k, "RQ3": pogema30k_ablations, "RQ4": pogema30k}),
         ("ISAC vmas/navigation", "ISAC Navigation, 600k (RQ3, RQ4: 60k)", "steps_to_complete", "isac_fig3", "isac_fig4",
          {"RQ1": isac600k, "RQ2": isac600k}),
         ("ISAC vmas/discovery_lidar", "ISAC Discovery, 60k", "targets_covered", "isac_fig3", "isac_fig4", {}),
