@@ -1,0 +1,10 @@
+- scale=long
+- reproduce.figure=fig3
+- algorithm=ippo
+- task=pogema/lifelong
+- model=mates_nh
+- algorithm.critic_coef=1e-6
+- +solo.algorithm.critic_coef=1.0
+- seed=2
+- reproduce.out=/work/results
+- reproduce.threads=1
