@@ -131,6 +131,19 @@ def trained(tmp_path_factory):
     return experiment, before
 
 
+def test_with_the_critic_loss_off_the_shared_adapter_trains_on_the_actor_loss(tmp_path):
+    # algorithm.critic_coef=0: torchrl computes no critic loss, and the summed loss is the actor's
+    experiment = experiment_from_overrides(
+        ["algorithm=ippo", "model=mates_nh", "task=pogema/lifelong", "experiment=ci", f"experiment.save_folder={tmp_path}",
+         "algorithm.critic_coef=0", "+solo.algorithm.critic_coef=1.0", *SMALL]
+    )
+    loss = experiment.losses["agents"]
+    trainable = {n: p.detach().clone() for n, p in loss.named_parameters() if p.requires_grad}
+    experiment.run()
+    moved = [n for n, p in loss.named_parameters() if n in trainable and not torch.equal(p, trainable[n])]
+    assert moved and sorted(moved) == sorted(trainable) and all(".adapter." in n for n in moved), moved
+
+
 def test_encoder_and_adapter_are_one_module_for_actor_and_critic(trained):
     experiment, _ = trained
     loss = experiment.losses["agents"]

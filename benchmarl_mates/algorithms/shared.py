@@ -70,8 +70,9 @@ class SharedModules:
 
     def process_loss_vals(self, group: str, loss_vals: TensorDictBase) -> TensorDictBase:
         loss_vals = super().process_loss_vals(group, loss_vals)
-        if group in self._shared_groups:
-            actor_loss, critic_loss = self.facts.actor_loss, self.facts.critic_loss
+        actor_loss, critic_loss = self.facts.actor_loss, self.facts.critic_loss
+        # with algorithm.critic_coef=0 torchrl computes no critic loss: the actor's is the sum
+        if group in self._shared_groups and critic_loss in loss_vals.keys():
             loss_vals.set(actor_loss, loss_vals[actor_loss] + loss_vals[critic_loss])
             del loss_vals[critic_loss]
         return loss_vals
