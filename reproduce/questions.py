@@ -69,6 +69,7 @@ def comparisons():
         mates, mates_nh, solo = sides("RQ4", baselines, "MATES", "MATES-NH", "Solo")
         yield Comparison("RQ4", label, metric, mates, mates_nh, solo)
 
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=MEASURED / "questions", help="folder of questions.csv and .png")

@@ -270,19 +270,17 @@ def team_size_curves(runs: List[Run], out: Path, figure: str) -> List[list]:
     _write_csv(out / "raw.csv", ["cell", "method", "seed", "n_agents", "metric", "value"], raw)
     headlines = {r.cell: profile_of(r.task).headline for r in runs}
     panels: Dict[Tuple[str, str], Dict[str, list]] = defaultdict(dict)
-    rows = []
+    rows, seed_rows = [], []
     order = lambda key: (key[0], key[2] != headlines[key[0]], key[2], key[1])  # noqa: E731
     for (cell, method, metric) in sorted(pooled, key=order):
-        by_size = pooled[(cell, method, metric)]
-        summaries = [(size, _summary(by_seed)) for size, by_seed in sorted(by_size.items())]
+        by_size = sorted(pooled[(cell, method, metric)].items())
+        summaries = [(size, _summary(by_seed)) for size, by_seed in by_size]
         panels[(metric, cell)][method] = [(size, summary[0], summary[1]) for size, summary in summaries]
         rows += [[cell, method, metric, size, *summary] for size, summary in summaries]
+        seed_rows += [[cell, method, metric, size, seed, statistics.fmean(values), len(values)]
+                      for size, by_seed in by_size for seed, values in sorted(by_seed.items())]
     _write_csv(out / "team_sizes.csv", ["cell", "method", "metric", "n_agents", *SUMMARY], rows)
-    _write_csv(out / "team_sizes_by_seed.csv", ["cell", "method", "metric", "n_agents", "seed", "mean", "n"],
-               [[cell, method, metric, size, seed, statistics.fmean(values), len(values)]
-                for (cell, method, metric) in sorted(pooled, key=order)
-                for size, by_seed in sorted(pooled[(cell, method, metric)].items())
-                for seed, values in sorted(by_seed.items())])
+    _write_csv(out / "team_sizes_by_seed.csv", ["cell", "method", "metric", "n_agents", "seed", "mean", "n"], seed_rows)
     title = "Team sizes: " + ("baselines" if figure == "fig3" else "ablations") + " (mean, 95% CI)"
     tries = {r.method for r in runs if r.is_try}
     base = {r.method: r.base_method for r in runs}
