@@ -12,7 +12,15 @@
 #   --repo     the checkout the finished runs are committed to (reproduce/measured/<cell>/runs/)
 #   --worker K --workers N   this worker takes every N-th run from the K-th (0-based): two
 #              workers split the list without running the same run twice
-#   --cells    which cells (default all, in the issue's order): isac_nav, discovery, pogema
+#   --cells    which cells (default all, in the issues' order): isac_nav, discovery, pogema,
+#              isac_discovery
+#   --drop-checkpoints   delete a run's checkpoints once its files are committed (an ISAC
+#              checkpoint on Discovery holds a 2.4 GB replay buffer); the solo cache is kept
+#
+# isac_discovery first chooses its solo budget by measurement (benchmarl_mates.reproduce.
+# solo_budget: the Random policy, then Solo at 240k, 480k, ... frames until one is competent),
+# then runs its methods at that budget; its run list grows as runs are committed, so the
+# lane lists a cell again after each pass that changed it.
 #
 # A run already committed to --repo (from this machine or another) is skipped, so a new
 # machine goes on where the repository stands; on this machine a rerun skips finished runs
@@ -22,7 +30,7 @@
 # prerequisites.json and the solo phase's run.json (its frames); never checkpoints.
 set -uo pipefail
 
-VENV="" OUT="" REPO="" WORKER=0 WORKERS=1 CELLS=isac_nav,discovery,pogema
+VENV="" OUT="" REPO="" WORKER=0 WORKERS=1 CELLS=isac_nav,discovery,pogema,isac_discovery DROP=0
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --venv) VENV=$2; shift 2 ;;
@@ -31,10 +39,14 @@ while [[ $# -gt 0 ]]; do
     --worker) WORKER=$2; shift 2 ;;
     --workers) WORKERS=$2; shift 2 ;;
     --cells) CELLS=$2; shift 2 ;;
-    -h|--help) sed -n '2,22p' "${BASH_SOURCE[0]}"; exit 0 ;;
+    --drop-checkpoints) DROP=1; shift ;;
+    -h|--help) sed -n '2,31p' "${BASH_SOURCE[0]}"; exit 0 ;;
     *) echo "unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
+[[ "$WORKERS" =~ ^[0-9]+$ && "$WORKERS" -ge 1 ]] || { echo "--workers $WORKERS: must be a whole number >= 1" >&2; exit 2; }
+[[ "$WORKER" =~ ^[0-9]+$ && "$WORKER" -lt "$WORKERS" ]] || {
+  echo "--worker $WORKER: must be a whole number in [0, --workers) = [0, $WORKERS)" >&2; exit 2; }
 for option in VENV OUT REPO; do
   [[ -n "${!option}" ]] || { echo "--${option,,} is required (see --help)" >&2; exit 2; }
 done
@@ -42,9 +54,11 @@ done
 [[ -f "$VENV/package_commit" ]] || {
   echo "--venv $VENV has no package_commit file: write the commit you installed from into it" >&2; exit 2; }
 COMMIT=$(cat "$VENV/package_commit")
+set -f  # the overrides are split into words unquoted: a [list] in one is not a glob
 
 # cell -> its folder in reproduce/measured and its runs (one line each: the job's overrides)
-declare -A FOLDER=([isac_nav]=long_isac_navigation [discovery]=long_ippo_discovery [pogema]=long_ippo_pogema)
+declare -A FOLDER=([isac_nav]=long_isac_navigation [discovery]=long_ippo_discovery [pogema]=long_ippo_pogema
+                   [isac_discovery]=long_isac_discovery)
 runs_of() {
   local base seed
   case "$1" in
@@ -61,13 +75,27 @@ runs_of() {
       for seed in 0 1 2; do
         for model in solo mates mates_nh layers/pogema_resnet adapter_only; do echo "$base model=$model seed=$seed"; done
       done ;;
-    *) echo "unknown cell '$1': isac_nav, discovery or pogema" >&2; exit 2 ;;
+    isac_discovery)  # the solo budget first (solo_budget.py), then the methods at it
+      base="scale=long reproduce.figure=fig3 algorithm=isac task=vmas/discovery_lidar task.n_agents=8"
+      base="$base reproduce.team_sizes=[1,2,4,8,12,16]"
+      local measured="$REPO/reproduce/measured/${FOLDER[$1]}"
+      lane_python benchmarl_mates.reproduce.solo_budget "$measured/runs" --plan --write "$measured" \
+        --base "$base" --budgets 240000 480000 960000 1920000 \
+        --then solo mates mates_nh layers/mlp adapter_only finetune || return 1
+      # the budget table, committed whenever a judged run changed it
+      if [[ -n "$(git -C "$REPO" status --porcelain -- "$measured/solo_budget.csv" "$measured/solo_budget.md")" ]]; then
+        git -C "$REPO" add -- "$measured/solo_budget.csv" "$measured/solo_budget.md" >&2 &&
+          git -C "$REPO" commit -q -m "Lane: ISAC Discovery's solo-budget table after its latest run" \
+            -- "$measured/solo_budget.csv" "$measured/solo_budget.md" >&2
+      fi ;;
+    *) echo "unknown cell '$1': isac_nav, discovery, pogema or isac_discovery" >&2; exit 2 ;;
   esac
 }
 
 # the lane's bookkeeping (benchmarl_mates.reproduce.lane: find, copy, finished) from the checkout's
 # package, in the venv's Python: it decides no result, and so works beside a venv of any commit
-lane() { PYTHONPATH="$REPO${PYTHONPATH:+:$PYTHONPATH}" "$VENV/bin/python" -m benchmarl_mates.reproduce.lane "$@"; }
+lane_python() { PYTHONPATH="$REPO${PYTHONPATH:+:$PYTHONPATH}" "$VENV/bin/python" -m "$@"; }
+lane() { lane_python benchmarl_mates.reproduce.lane "$@"; }
 
 # copies a finished run's result files into the repository and commits them
 commit_run() {
@@ -85,9 +113,16 @@ commit_run() {
   echo "[lane] could not commit $target: commit it by hand" >&2
 }
 
+for cell in ${CELLS//,/ }; do
+  [[ -n "${FOLDER[$cell]:-}" ]] || { echo "--cells: unknown cell '$cell': ${!FOLDER[*]}" >&2; exit 2; }
+done
+
 export OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 i=0
-for cell in ${CELLS//,/ }; do
+# a cell is listed again after a pass that changed its list (isac_discovery's grows as its
+# budget runs are judged); a static cell's list never changes, so it gets one pass
+run_cell() {
+  local cell=$1 overrides committed folder
   while read -r overrides; do
     if (( i++ % WORKERS != WORKER )); then continue; fi
     # a run committed before (from any machine) is not trained again: the repository, not
@@ -102,9 +137,18 @@ for cell in ${CELLS//,/ }; do
     # shellcheck disable=SC2086
     folder=$(lane find "$OUT/runs/long" $overrides)
     if [[ -n "$folder" ]] && lane finished "$folder"; then
-      commit_run "$folder" "$cell"
+      commit_run "$folder" "$cell" && (( DROP )) && lane drop-checkpoints "$folder"
     else
       echo "[lane] not finished: $overrides" >&2
     fi
-  done < <(runs_of "$cell")
+  done
+}
+
+i=0
+for cell in ${CELLS//,/ }; do
+  start=$i previous=""
+  while list=$(runs_of "$cell") && [[ "$list" != "$previous" ]]; do
+    previous=$list i=$start
+    run_cell "$cell" <<< "$list"
+  done
 done

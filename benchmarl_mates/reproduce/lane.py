@@ -4,6 +4,7 @@
     python -m benchmarl_mates.reproduce.lane copy <run folder> <target folder> --commit <package commit>
     python -m benchmarl_mates.reproduce.lane finished <run folder>
     python -m benchmarl_mates.reproduce.lane commit-of <copied run folder>
+    python -m benchmarl_mates.reproduce.lane drop-checkpoints <run folder>
 
 ``find`` prints the run folder whose Hydra overrides are these (the keys that name no run
 folder, ``reproduce.*`` and ``scale``, left out on both sides). ``copy`` writes the run's
@@ -12,8 +13,10 @@ kilobytes into ``target``: its Hydra record (``.hydra/{config,overrides,hydra}.y
 evaluations: returns and task metrics; ``prerequisites.json``) under ``experiment/``,
 ``committed.json`` (the package commit the run ran from and its solo run's record) and,
 last, ``status.json`` (state and costs), whose presence marks the copy complete. Never
-checkpoints. ``commit-of`` prints the package commit a copied run ran from. ``benchmarl_mates.reproduce.aggregate`` reads such a folder as it reads the
-run itself.
+checkpoints. ``commit-of`` prints the package commit a copied run ran from.
+``drop-checkpoints`` deletes a finished, copied run's checkpoints (its experiment's
+``checkpoints/*.pt``; the solo cache is not touched) and prints what it freed.
+``benchmarl_mates.reproduce.aggregate`` reads such a folder as it reads the run itself.
 """
 from __future__ import annotations
 
@@ -98,6 +101,17 @@ def copy_run(folder: Path, target: Path, commit: str) -> Path:
     return target
 
 
+def drop_checkpoints(folder: Path) -> int:
+    """Deletes the finished run ``folder``'s checkpoints; returns the bytes freed."""
+    if not finished(folder):
+        raise ValueError(f"{folder} has not finished: its checkpoints are kept, a rerun resumes from them")
+    freed = 0
+    for path in (Path(read_status(folder)["experiment"]) / "checkpoints").glob("*.pt"):
+        freed += path.stat().st_size
+        path.unlink()
+    return freed
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     verbs = parser.add_subparsers(dest="verb", required=True)
@@ -112,7 +126,12 @@ def main() -> None:
     done.add_argument("folder", type=Path)
     commit = verbs.add_parser("commit-of", help="print the package commit a copied run ran from")
     commit.add_argument("folder", type=Path)
+    drop = verbs.add_parser("drop-checkpoints", help="delete a finished run's checkpoints")
+    drop.add_argument("folder", type=Path)
     args = parser.parse_args()
+    if args.verb == "drop-checkpoints":
+        print(f"[lane] {drop_checkpoints(args.folder) / 2**30:.2f} GiB of checkpoints deleted: {args.folder}")
+        return
     if args.verb == "commit-of":
         print(f"package {commit_of(args.folder)}")
         return
