@@ -1,9 +1,9 @@
 """Where a run trained: the facts outside its settings that still change its weights.
 
 BenchMARL's training on the CPU is bit-identical at one torch thread count on one machine
-and differs at another (reproduce/RESULTS.md, "Reruns and machines"). The cache key holds
-only settings, so a solo phase trained again where the kernels or threads differ is
-another draw of the same experiment; the records (a solo phase's ``run.json``, a
+and differs at another (reproduce/notebook/methods_and_machines.md, "Reruns and machines").
+The cache key holds only settings, so a solo phase trained again where the kernels or
+threads differ is another draw of the same experiment; the records (a solo phase's ``run.json``, a
 reproduce job's ``status.json``) name these facts so the two can be told apart.
 """
 from __future__ import annotations
