@@ -23,8 +23,12 @@ def _sweep(tmp_path, *overrides):
 
 def test_a_sweep_trains_records_skips_and_goes_on_after_a_failure(tmp_path):
     runs = tmp_path / "out" / "runs" / "ci"
-    first = _sweep(tmp_path, "model=solo,layers/mlp", "reproduce.figure=fig3", "seed=0")
+    # through the scripts' default launcher, two worker processes: what a job holds must pickle
+    # (python -m runs the job module as __main__, whose classes cannot be pickled)
+    first = _sweep(tmp_path, "model=solo,layers/mlp", "reproduce.figure=fig3", "seed=0",
+                   "hydra/launcher=joblib", "hydra.launcher.n_jobs=2")
     assert first.returncode == 0, first.stderr[-3000:]
+    assert "PicklingError" not in first.stdout and "FAILED" not in first.stdout, first.stdout[-3000:]
     table = progress(runs, [runs / "multirun.yaml"])
     assert [len(table[s]) for s in ("done", "running", "failed", "pending")] == [2, 0, 0, 0]
     classic = runs / "algorithm=ippo,model=layers/mlp,seed=0,task=vmas/navigation"

@@ -314,4 +314,8 @@ def job(cfg: DictConfig) -> None:
 
 
 if __name__ == "__main__":
-    job()
+    # run as the package's module, not as __main__: a launcher's worker process (joblib's,
+    # submitit's) pickles the job's objects, and a class of __main__ cannot be pickled there
+    from benchmarl_mates.reproduce import job as packaged
+
+    packaged.job()
