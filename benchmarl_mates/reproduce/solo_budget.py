@@ -10,7 +10,10 @@ Random policy's run (``model=random``) is evaluated at the same sizes. A budget 
 Random policy's headline metric there, and at ``--team`` agents its 95% interval lies wholly
 above Random's (lower bound above Random's upper bound; the reverse where the headline is
 lower-is-better). The chosen budget is the smallest competent one; budgets are tried in
-increasing order, and none past the first competent one is trained.
+increasing order, and none past the first competent one is trained. If none is competent,
+the methods run at the closest (the table says so). The table names the checkpoint each
+budget's selection kept: a selection by best evaluation can keep the same early one at
+every budget.
 
 ``--write DIR`` writes ``solo_budget.{csv,md}``: one row per evaluated budget (and Random),
 the headline at 1, ``--team`` and 16 agents with its interval, the criterion's two tests,
@@ -27,7 +30,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence
 
-from benchmarl_mates.reproduce.lane import find_run, finished
+from benchmarl_mates.reproduce.job import read_status
+from benchmarl_mates.reproduce.lane import COMMITTED_FILE, find_run, finished, solo_run_record
 from benchmarl_mates.tasks.registry import profile_of
 
 BUDGET_KEY = "solo.experiment.max_n_frames"
@@ -48,12 +52,24 @@ class Point:
 
 @dataclass
 class Verdict:
-    """One evaluated budget against the Random policy."""
+    """One evaluated budget against the Random policy; ``kept``: the frames of the solo
+    checkpoint its selection kept, and that evaluation's headline during training."""
     budget: int
     points: Dict[int, Point]
     ratio_alone: float
     apart_in_team: bool
     competent: bool
+    kept: Optional[tuple] = None
+
+
+def kept_checkpoint(run: Path) -> Optional[tuple]:
+    """``(frames, headline during training)`` of the solo checkpoint a run transferred, from
+    its lane copy's record or its experiment's (``None``: kept the last, or no record)."""
+    copied = run / COMMITTED_FILE
+    record = (json.loads(copied.read_text()).get("solo_run") if copied.is_file()
+              else solo_run_record(Path(read_status(run)["experiment"])))
+    selected = (record or {}).get("selected")
+    return (selected["frames"], selected.get("headline_value")) if selected else None
 
 
 def headline_points(run: Path, headline: str) -> Dict[int, Point]:
@@ -99,14 +115,19 @@ def verdicts(runs: Path, base: Sequence[str], budgets: Sequence[int], team: int,
         if random is None or run is None or not finished(run):
             return random, judged, sorted(budgets)[index:]
         judged.append(judge(budget, headline_points(run, profile.headline), random, team, ratio, lower))
+        judged[-1].kept = kept_checkpoint(run)
         if judged[-1].competent:
             return random, judged, []
     return random, judged, []
 
 
-def chosen(judged: Sequence[Verdict]) -> Optional[int]:
-    """The smallest competent budget (``None``: none so far)."""
-    return next((v.budget for v in judged if v.competent), None)
+def chosen(judged: Sequence[Verdict], pending: Sequence[int]) -> Optional[int]:
+    """The smallest competent budget; once every budget is judged and none is, the closest
+    (the highest ratio alone, then apart in the team, then the smallest); ``None``: not yet."""
+    competent = next((v.budget for v in judged if v.competent), None)
+    if competent is not None or pending or not judged:
+        return competent
+    return max(judged, key=lambda v: (v.ratio_alone, v.apart_in_team, -v.budget)).budget
 
 
 def write_table(folder: Path, random: Optional[Dict[int, Point]], judged: Sequence[Verdict], pending: Sequence[int],
@@ -114,28 +135,37 @@ def write_table(folder: Path, random: Optional[Dict[int, Point]], judged: Sequen
     """``solo_budget.csv`` and ``solo_budget.md`` in ``folder``."""
     folder.mkdir(parents=True, exist_ok=True)
     sizes = sorted({1, team, 16})
-    rows = [("Random policy", random, "", "", "")] if random else []
-    rows += [(f"Solo, {v.budget:,} frames", v.points, f"{v.ratio_alone:.2f}", "yes" if v.apart_in_team else "no",
-              "competent" if v.competent else "not competent") for v in judged]
-    header = ["policy", *[f"{s} agent(s)" for s in sizes], f"x Random alone (>= {ratio:g})",
-              f"interval above Random's at {team}", "verdict"]
-    cell = (lambda points, s: f"{points[s].mean:.2f} ± {points[s].ci95:.2f}" if s in points else "")
-    table = [[name, *[cell(points, s) for s in sizes], r, a, v] for name, points, r, a, v in rows]
+    rows = [("Random policy", "", random, "", "", "")] if random else []
+    rows += [(f"Solo, {v.budget:,} frames", _kept(v.kept), v.points, f"{v.ratio_alone:.2f}",
+              "yes" if v.apart_in_team else "no", "competent" if v.competent else "not competent") for v in judged]
+    header = ["policy", "checkpoint kept (its headline in training)", *[f"{s} agent(s)" for s in sizes],
+              f"x Random alone (>= {ratio:g})", f"interval above Random's at {team}", "verdict"]
+    def cell(points, size):
+        return f"{points[size].mean:.2f} ± {points[size].ci95:.2f}" if size in points else ""
+
+    table = [[name, k, *[cell(points, s) for s in sizes], r, a, v] for name, k, points, r, a, v in rows]
     with open(folder / "solo_budget.csv", "w", newline="") as f:
         csv.writer(f).writerows([header, *table])
-    decision = chosen(judged)
-    if decision is not None:
+    decision = chosen(judged, pending)
+    if decision is not None and any(v.competent for v in judged):
         closing = f"Chosen: **{decision:,} frames**, the smallest competent budget."
+    elif decision is not None:
+        closing = (f"No budget tried is competent; the cell runs at the closest, **{decision:,} frames** "
+                   "(the highest ratio alone, then the smallest budget).")
     elif pending:
         closing = f"Not decided yet: {pending[0]:,} frames is the next budget to evaluate."
-    elif judged:
-        best = max(judged, key=lambda v: (v.competent, v.ratio_alone))
-        closing = f"No budget tried is competent; the closest is {best.budget:,} frames."
     else:
         closing = "Nothing evaluated yet."
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header), *["| " + " | ".join(r) + " |" for r in table],
              "", closing, ""]
     (folder / "solo_budget.md").write_text("\n".join(lines))
+
+
+def _kept(kept: Optional[tuple]) -> str:
+    if kept is None:
+        return "the last"
+    frames, headline = kept
+    return f"{frames:,} frames" + ("" if headline is None else f" ({headline:.2f})")
 
 
 def plan(base: Sequence[str], random: Optional[Dict[int, Point]], judged: Sequence[Verdict], pending: Sequence[int],
@@ -145,7 +175,7 @@ def plan(base: Sequence[str], random: Optional[Dict[int, Point]], judged: Sequen
     lines += [" ".join([*base, *solo_run(v.budget)]) for v in judged]
     if pending:
         lines.append(" ".join([*base, *solo_run(pending[0])]))
-    decision = chosen(judged)
+    decision = chosen(judged, pending)
     if decision is not None:
         at_budget = ["solo.select=best_headline", f"{BUDGET_KEY}={decision}"]
         lines += [" ".join([*base, *at_budget, f"model={model}", f"seed={seed}"]) for model in then for seed in seeds]
@@ -174,7 +204,7 @@ def main() -> None:
         print("\n".join(plan(base, random, judged, pending, args.then, args.seeds)))
     else:
         print((args.write / "solo_budget.md").read_text() if args.write else
-              f"chosen: {chosen(judged)}; pending: {list(pending)}")
+              f"chosen: {chosen(judged, pending)}; pending: {list(pending)}")
 
 
 if __name__ == "__main__":
