@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The evidence lane: the long cells (reproduce/RESULTS.md, "What the longer budgets left
-# open"), one run at a time per worker, each run's own result files committed to this
+# The evidence lane: the long cells (reproduce/notebook/long_budgets.md, "What the longer
+# budgets left open"), one run at a time per worker, each run's own result files committed to this
 # repository as soon as it finishes, so a lost machine costs only the runs in progress.
 #
 #   reproduce/lane.sh --venv DIR --out DIR --repo DIR [--worker K --workers N] [--cells a,b]
@@ -58,7 +58,7 @@ set -f  # the overrides are split into words unquoted: a [list] in one is not a 
 
 # cell -> its folder in reproduce/measured and its runs (one line each: the job's overrides)
 declare -A FOLDER=([isac_nav]=long_isac_navigation [discovery]=long_ippo_discovery [pogema]=long_ippo_pogema
-                   [isac_discovery]=long_isac_discovery)
+                   [isac_discovery]=long_isac_discovery [smoke]=smoke_lane)
 runs_of() {
   local base seed
   case "$1" in
@@ -88,7 +88,9 @@ runs_of() {
           git -C "$REPO" commit -q -m "Lane: ISAC Discovery's solo-budget table after its latest run" \
             -- "$measured/solo_budget.csv" "$measured/solo_budget.md" >&2
       fi ;;
-    *) echo "unknown cell '$1': isac_nav, discovery, pogema or isac_discovery" >&2; exit 2 ;;
+    smoke)  # one run at CI size, for CI's smoke tier (.ci/smoke): not a result
+      echo "scale=ci reproduce.figure=fig3 algorithm=ippo task=vmas/navigation model=solo seed=0" ;;
+    *) echo "unknown cell '$1': ${!FOLDER[*]}" >&2; exit 2 ;;
   esac
 }
 
@@ -97,13 +99,17 @@ runs_of() {
 lane_python() { PYTHONPATH="$REPO${PYTHONPATH:+:$PYTHONPATH}" "$VENV/bin/python" -m "$@"; }
 lane() { lane_python benchmarl_mates.reproduce.lane "$@"; }
 
+# the scale a run's overrides name: its runs' folder under --out is runs/<scale>
+scale_of() { local word; for word in $1; do [[ $word == scale=* ]] && echo "${word#scale=}"; done; }
+
 # copies a finished run's result files into the repository and commits them
 commit_run() {
-  local folder=$1 cell=$2 target message
-  target="$REPO/reproduce/measured/${FOLDER[$cell]}/runs/${folder#"$OUT/runs/long/"}"
+  local folder=$1 cell=$2 name target message
+  name=${folder#"$OUT/runs/"}; name=${name#*/}  # the run's folder under its scale's
+  target="$REPO/reproduce/measured/${FOLDER[$cell]}/runs/$name"
   [[ -f "$target/status.json" ]] && return 0
   lane copy "$folder" "$target" --commit "$COMMIT" || return 1
-  message="Lane run finished: ${FOLDER[$cell]} ${folder#"$OUT/runs/long/"} (package $COMMIT)"
+  message="Lane run finished: ${FOLDER[$cell]} $name (package $COMMIT)"
   for attempt in 1 2 3 4 5 6; do
     if git -C "$REPO" add -- "$target" && git -C "$REPO" commit -q -m "$message" -- "$target"; then
       echo "[lane] committed $target"; return 0
@@ -135,7 +141,7 @@ run_cell() {
     # shellcheck disable=SC2086 # the overrides are words
     "$VENV/bin/python" -m benchmarl_mates.reproduce.job $overrides reproduce.out="$OUT" reproduce.threads=1
     # shellcheck disable=SC2086
-    folder=$(lane find "$OUT/runs/long" $overrides)
+    folder=$(lane find "$OUT/runs/$(scale_of "$overrides")" $overrides)
     if [[ -n "$folder" ]] && lane finished "$folder"; then
       commit_run "$folder" "$cell" && (( DROP )) && lane drop-checkpoints "$folder"
     else
