@@ -1,4 +1,5 @@
 """Bad input stops before any training, with an error that names the fix."""
+import shutil
 import sys
 
 import pytest
@@ -322,10 +323,27 @@ def test_an_empty_solo_checkpoint_override_means_train(tmp_path):
     assert experiment.model_config.checkpoint == str(solo_run(tmp_path).checkpoint())
 
 
-@pytest.mark.parametrize("fault", ["corrupt record", "empty record", "truncated checkpoint", "record without checkpoint"])
-def test_a_faulty_cache_entry_is_reported_and_trained_again(tmp_path, capsys, fault):
+@pytest.fixture(scope="module")
+def trained_cache(tmp_path_factory):
+    """A private solo cache holding one trained entry: each test damages its own copy."""
+    cache = tmp_path_factory.mktemp("trained") / "cache"
+    solo_run(cache.parent, cache=cache).checkpoint()
+    return cache
+
+
+def _copy_of(trained_cache, tmp_path):
+    """The solo phase of ``trained_cache``'s entry, reading a copy of that cache (the entry's
+    record names its checkpoint relative to the entry, so the copy is a valid entry)."""
+    shutil.copytree(trained_cache, tmp_path / "cache")
     run = solo_run(tmp_path, cache=tmp_path / "cache")
-    checkpoint = run.checkpoint()
+    assert run.cached_checkpoint() is not None  # reused as it is, not trained
+    return run
+
+
+@pytest.mark.parametrize("fault", ["corrupt record", "empty record", "truncated checkpoint", "record without checkpoint"])
+def test_a_faulty_cache_entry_is_reported_and_trained_again(tmp_path, trained_cache, capsys, fault):
+    run = _copy_of(trained_cache, tmp_path)
+    checkpoint = run.cached_checkpoint()
     record = run.folder / "run.json"
     if fault == "corrupt record":
         record.write_bytes(b"\xff{not json")
@@ -343,9 +361,8 @@ def test_a_faulty_cache_entry_is_reported_and_trained_again(tmp_path, capsys, fa
     assert again.is_file() and run.cached_checkpoint() == again
 
 
-def test_solo_retrain_forces_a_new_solo_phase(tmp_path, capsys):
-    run = solo_run(tmp_path, cache=tmp_path / "cache")
-    run.checkpoint()
+def test_solo_retrain_forces_a_new_solo_phase(tmp_path, trained_cache, capsys):
+    run = _copy_of(trained_cache, tmp_path)
     run.retrain = True
     capsys.readouterr()
     run.checkpoint()

@@ -126,6 +126,7 @@ def test_round_robin_begins_its_count_anew_on_the_device_it_is_moved_to():
     assert step("meta")["agents", EXPERT_KEY].device.type == "meta"
 
 
+@pytest.mark.slow  # 8 iterations of learning: the default suite's costliest test (README, "The slow suite")
 def test_r2bc_learner_moves_toward_the_known_expert(tmp_path):
     experiment = _build(tmp_path, "r2bc", "ippo", "vmas/navigation", "experiment.max_n_frames=4800", "experiment.on_policy_n_minibatch_iters=4")
     experiment.run()
