@@ -72,3 +72,13 @@ def test_a_run_without_the_sizes_the_criterion_reads_names_the_setting(tmp_path)
     _run(runs, solo_run(240_000), {2: (1.0, 0.3), 8: (6.0, 0.8)})
     with pytest.raises(ValueError, match=r"no evaluation at 1 agent\(s\): evaluate both with reproduce.team_sizes"):
         verdicts(runs, BASE, [240_000], 8, 2.0)
+
+
+def test_the_reports_solo_budget_table_is_the_one_the_lane_committed():
+    from pathlib import Path
+
+    root = Path(__file__).parents[1] / "reproduce"
+    table = (root / "measured" / "long_isac_discovery" / "solo_budget.md").read_text().strip().splitlines()
+    report = (root / "RESULTS.md").read_text().splitlines()
+    start = report.index(table[0])
+    assert report[start:start + len(table)] == table, "copy measured/long_isac_discovery/solo_budget.md into RESULTS.md"
