@@ -67,8 +67,12 @@ def main() -> None:
         result = subprocess.run([sys.executable, "-m", "pytest", "-q", f"--junitxml={xml}", *args.pytest_args])
         print(f"pytest exited {result.returncode} after {time.perf_counter() - start:.0f} s wall")
     elif not xml.is_file():
-        parser.error(f"--xml {xml}: no such file")
-    print(tables(read_cases(xml), args.top))
+        parser.error(f"--xml {xml}: not a file (give the JUnit XML a pytest --junitxml run wrote)")
+    try:
+        cases = read_cases(xml)
+    except ElementTree.ParseError as error:
+        parser.error(f"--xml {xml}: not a JUnit XML ({error})")
+    print(tables(cases, args.top))
 
 
 if __name__ == "__main__":

@@ -31,22 +31,24 @@
 set -uo pipefail
 
 VENV="" OUT="" REPO="" WORKER=0 WORKERS=1 CELLS=isac_nav,discovery,pogema,isac_discovery DROP=0
+need() { [[ $# -ge 2 && -n "$2" ]] || { echo "$1 needs a value (see --help)" >&2; exit 2; }; }
 while [[ $# -gt 0 ]]; do
   case "$1" in
-    --venv) VENV=$2; shift 2 ;;
-    --out) OUT=$2; shift 2 ;;
-    --repo) REPO=$2; shift 2 ;;
-    --worker) WORKER=$2; shift 2 ;;
-    --workers) WORKERS=$2; shift 2 ;;
-    --cells) CELLS=$2; shift 2 ;;
+    --venv) need "$@"; VENV=$2; shift 2 ;;
+    --out) need "$@"; OUT=$2; shift 2 ;;
+    --repo) need "$@"; REPO=$2; shift 2 ;;
+    --worker) need "$@"; WORKER=$2; shift 2 ;;
+    --workers) need "$@"; WORKERS=$2; shift 2 ;;
+    --cells) need "$@"; CELLS=$2; shift 2 ;;
     --drop-checkpoints) DROP=1; shift ;;
-    -h|--help) sed -n '2,31p' "${BASH_SOURCE[0]}"; exit 0 ;;
+    -h|--help) sed -n '2,30p' "${BASH_SOURCE[0]}"; exit 0 ;;
     *) echo "unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
-[[ "$WORKERS" =~ ^[0-9]+$ && "$WORKERS" -ge 1 ]] || { echo "--workers $WORKERS: must be a whole number >= 1" >&2; exit 2; }
-[[ "$WORKER" =~ ^[0-9]+$ && "$WORKER" -lt "$WORKERS" ]] || {
+[[ "$WORKERS" =~ ^[0-9]+$ ]] && (( 10#$WORKERS >= 1 )) || { echo "--workers $WORKERS: must be a whole number >= 1" >&2; exit 2; }
+[[ "$WORKER" =~ ^[0-9]+$ ]] && (( 10#$WORKER < 10#$WORKERS )) || {
   echo "--worker $WORKER: must be a whole number in [0, --workers) = [0, $WORKERS)" >&2; exit 2; }
+WORKER=$((10#$WORKER)) WORKERS=$((10#$WORKERS))  # 08 is 8, not an octal error below
 for option in VENV OUT REPO; do
   [[ -n "${!option}" ]] || { echo "--${option,,} is required (see --help)" >&2; exit 2; }
 done

@@ -194,10 +194,21 @@ def main() -> None:
     parser.add_argument("--then", nargs="*", default=[], help="--plan: the methods (model=) run at the chosen budget")
     parser.add_argument("--seeds", type=int, nargs="*", default=[0, 1, 2], help="--plan: their seeds")
     args = parser.parse_args()
-    if any(b < 1 for b in args.budgets) or args.team < 1 or args.ratio <= 0:
-        parser.error("--budgets and --team must be >= 1 and --ratio > 0")
+    for name, ok in (("--budgets", all(b >= 1 for b in args.budgets)), ("--team", args.team >= 1),
+                     ("--ratio", args.ratio > 0)):
+        if not ok:
+            parser.error(f"{name} must be {'> 0' if name == '--ratio' else 'whole numbers >= 1'}")
     base = args.base.split()
-    random, judged, pending = verdicts(args.runs, base, args.budgets, args.team, args.ratio)
+    if not any(o.startswith("task=") for o in base):
+        parser.error("--base names no task=: give the cell's task, e.g. task=vmas/discovery_lidar")
+    if args.runs.exists() and not args.runs.is_dir():  # a folder not made yet: the lane's first start
+        parser.error(f"{args.runs} is a file: give the folder of the runs (or their lane copies)")
+    if args.write and args.write.exists() and not args.write.is_dir():
+        parser.error(f"--write {args.write} is a file: give a folder for solo_budget.csv and .md")
+    try:
+        random, judged, pending = verdicts(args.runs, base, args.budgets, args.team, args.ratio)
+    except ValueError as error:  # an unknown task, or a run record that cannot be read
+        parser.error(str(error))
     if args.write:
         write_table(args.write, random, judged, pending, args.team, args.ratio)
     if args.plan:
