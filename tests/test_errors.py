@@ -746,7 +746,23 @@ def _run_folder(tmp_path, model):
     return tmp_path / "out" / "runs" / "ci" / f"algorithm=ippo,model={model},task=vmas/navigation"
 
 
-def test_a_run_folder_is_held_by_one_job_at_a_time(tmp_path):
+@pytest.fixture(scope="module")
+def finished_solo_job(tmp_path_factory):
+    """The out folder of one finished CI job (Solo, fig3, team size 2): each test reruns
+    jobs on its own copy."""
+    base = tmp_path_factory.mktemp("finished_job")
+    done = _job(base, "model=solo", "reproduce.figure=fig3", "reproduce.team_sizes=[2]")
+    assert done.returncode == 0, done.stderr[-2000:]
+    return base / "out"
+
+
+def _copy_of_job(finished_solo_job, tmp_path):
+    """``tmp_path``'s copy of the finished job's out folder; its run folder."""
+    shutil.copytree(finished_solo_job, tmp_path / "out")
+    return _run_folder(tmp_path, "solo")
+
+
+def test_a_run_folder_is_held_by_one_job_at_a_time(tmp_path, finished_solo_job):
     import fcntl
 
     folder = _run_folder(tmp_path, "solo")
@@ -759,17 +775,22 @@ def test_a_run_folder_is_held_by_one_job_at_a_time(tmp_path):
     assert second.returncode == 1
     assert f"{folder} is being run by pid 12345 on elsewhere since today: this job stops" in second.stdout
     assert not (folder / "status.json").exists()  # it touched nothing
-    # a lock whose job died is no lock: the next job runs
-    assert _job(tmp_path, "model=solo", "reproduce.figure=fig3", "reproduce.team_sizes=[2]").returncode == 0
+    # a lock whose job died is no lock: the next job runs (on a finished run: it finds both steps done)
+    other = tmp_path / "other"
+    folder = _copy_of_job(finished_solo_job, other)
+    (folder / ".lock").write_text("pid 12345 on elsewhere since today")
+    after = _job(other, "model=solo", "reproduce.figure=fig3", "reproduce.team_sizes=[2]")
+    assert after.returncode == 0, after.stderr[-2000:]
+    assert "train done before, skipped" in after.stdout and "team_sizes done before, skipped" in after.stdout
 
 
-def test_a_finished_evaluation_rerun_with_other_sizes_is_done_again_not_skipped(tmp_path):
+def test_a_finished_evaluation_rerun_with_other_sizes_is_done_again_not_skipped(tmp_path, finished_solo_job):
     import json
 
-    folder = _run_folder(tmp_path, "solo")
-    assert _job(tmp_path, "model=solo", "reproduce.figure=fig3", "reproduce.team_sizes=[2]").returncode == 0
+    folder = _copy_of_job(finished_solo_job, tmp_path)
     again = _job(tmp_path, "model=solo", "reproduce.figure=fig3", "reproduce.team_sizes=[2,4]", "reproduce.episodes=3")
     assert again.returncode == 0, again.stderr[-2000:]
+    assert "train done before, skipped" in again.stdout
     assert ("team_sizes was done with other settings (sizes: [2] there, [2, 4] now, episodes: 2 there, 3 now): "
             "done again") in again.stdout
     results = json.loads((folder / "team_sizes.json").read_text())["metrics"]
@@ -816,15 +837,18 @@ def test_a_damaged_resume_checkpoint_is_set_aside_and_costs_add_over_attempts(tm
     assert status["damaged_checkpoints"] == [str(aside)]
 
 
-def test_retraining_the_solo_phase_leaves_the_runs_built_on_the_earlier_one_evaluable(tmp_path, monkeypatch):
+def test_retraining_the_solo_phase_leaves_the_runs_built_on_the_earlier_one_evaluable(tmp_path, monkeypatch,
+                                                                                        trained_cache):
     import json
 
     from pathlib import Path
 
     from benchmarl_mates.evaluate import evaluate_team_sizes, latest_checkpoint, run_overrides
 
+    _copy_of(trained_cache, tmp_path)  # the earlier solo phase: a private cache's one entry
     monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(tmp_path / "cache"))
-    assert _job(tmp_path, "model=mates").returncode == 0
+    first = _job(tmp_path, "model=mates")
+    assert first.returncode == 0 and "solo phase reused" in first.stdout, first.stdout[-2000:]
     mates = _run_folder(tmp_path, "mates")
     experiment = next(p.parent for p in mates.rglob("prerequisites.json"))
     earlier = json.loads((experiment / "prerequisites.json").read_text())["solo"]

@@ -1,6 +1,7 @@
 """Team-size evaluation of a run's final policy (``python -m benchmarl_mates.evaluate``)."""
 import json
 import os
+import shutil
 import subprocess
 import sys
 
@@ -28,9 +29,19 @@ def _cached_runs(cache):
     return sorted(str(p) for p in cache.rglob("checkpoint_*.pt"))
 
 
+@pytest.fixture(scope="module")
+def mates_run(tmp_path_factory):
+    """One ``benchmarl.run`` MATES run at CI size: tests that write into it take a copy."""
+    return _hydra_run(tmp_path_factory.mktemp("mates_run"), "model=mates")
+
+
 @pytest.mark.parametrize("model", ["mates", "r2bc"])
-def test_a_run_is_evaluated_at_other_team_sizes_without_training(tmp_path, solo_cache, model):
-    run = _hydra_run(tmp_path, f"model={model}")
+def test_a_run_is_evaluated_at_other_team_sizes_without_training(tmp_path, solo_cache, mates_run, model):
+    if model == "mates":
+        run = tmp_path / "run"
+        shutil.copytree(mates_run, run)
+    else:
+        run = _hydra_run(tmp_path, f"model={model}")
     checkpoint = latest_checkpoint(run)
     overrides, config_name = run_overrides(checkpoint.parent.parent)
     assert config_name == "config"
@@ -89,9 +100,8 @@ def test_a_centralised_critic_or_mixer_stays_behind_at_other_team_sizes(tmp_path
     assert sorted(json.loads((out / "team_sizes.json").read_text())["metrics"]) == ["2", "5"]
 
 
-def test_the_loaded_policy_is_the_trained_one_at_another_team_size(tmp_path):
-    run = _hydra_run(tmp_path, "model=mates")
-    checkpoint = latest_checkpoint(run)
+def test_the_loaded_policy_is_the_trained_one_at_another_team_size(tmp_path, mates_run):
+    checkpoint = latest_checkpoint(mates_run)
     experiment = experiment_from_overrides(
         [*run_overrides(checkpoint.parent.parent)[0], "task.n_agents=12", f"experiment.save_folder={tmp_path}"]
     )
