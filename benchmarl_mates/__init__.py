@@ -17,9 +17,8 @@ def register() -> None:
     from benchmarl_mates.methods import ALL_ALGORITHMS, METHODS, RunSchema, actor_node, critic_node, variant_node
     from benchmarl_mates.models import package_model_configs
     from benchmarl_mates.models.critic_mlp import CriticMlpConfig
-    from benchmarl_mates.tasks.plugins import load_task_plugins
     from benchmarl_mates.tasks.pogema.task import PogemaLifelongTaskConfig, PogemaTask
-    from benchmarl_mates.tasks.registry import DEFAULTS, PROFILES, SHIPPED_TASKS
+    from benchmarl_mates.tasks.registry import register_task_plugins
     from benchmarl_mates.tasks.vmas import DiscoveryLidarTaskConfig, MatesVmasTask
 
     model_config_registry.update({c.registry_name: c for c in package_model_configs()})
@@ -41,15 +40,7 @@ def register() -> None:
     store.store(name="vmas_discovery_lidar_config", group="task", node=DiscoveryLidarTaskConfig)
     store.store(name="pogema_lifelong_config", group="task", node=PogemaLifelongTaskConfig)
     store.store(name="mates_run_schema", node=RunSchema, package="_global_")
-    # a user's own tasks, from their packages' benchmarl_mates.tasks entry points
-    for plugin in load_task_plugins(task_config_registry, shipped=SHIPPED_TASKS):
-        PROFILES[plugin.name] = plugin.profile
-        if plugin.extends:  # BenchMARL's task and yaml, with a profile
-            continue
-        task_config_registry[plugin.name] = plugin.task
-        DEFAULTS[plugin.name] = dict(plugin.defaults)
-        environment, task = plugin.name.split("/")
-        store.store(name=task, group=f"task/{environment}", node=dict(plugin.defaults))
+    register_task_plugins()  # a user's own tasks, from their packages' benchmarl_mates.tasks entry points
     # BenchMARL's layers/mlp with the critic's own learning rate (models/critic_mlp.py)
     store.store(name="critic_mlp", group="model/layers",
                 node={"defaults": ["/model/layers/mlp@_here_", "_self_"], "name": "critic_mlp", "lr": None})

@@ -7,10 +7,8 @@ from typing import Dict
 
 from torch import nn
 
+from benchmarl_mates.losses import TEMPERATURE_PARAMETERS
 from benchmarl_mates.models.roles import FROZEN, loss_roles, NETWORK
-
-#: SAC's entropy temperature, trained in every variant whose actor trains.
-LOG_ALPHA = "log_alpha"
 
 
 @dataclass
@@ -34,8 +32,8 @@ def count_parameters(loss: nn.Module) -> ParameterCounts:
     parts: Dict[str, int] = {}
     trainable = 0
     for name, param in loss.named_parameters():
-        if name.rsplit(".", 1)[-1] == LOG_ALPHA:
-            role = LOG_ALPHA
+        if name.rsplit(".", 1)[-1] in TEMPERATURE_PARAMETERS:  # SAC's, trained wherever the actor trains
+            role = name.rsplit(".", 1)[-1]
         else:
             role = roles.get(name, NETWORK if param.requires_grad else FROZEN)  # BenchMARL's models
         parts[role] = parts.get(role, 0) + param.numel()

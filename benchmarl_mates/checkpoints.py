@@ -21,26 +21,7 @@ from typing import Dict, Iterable, List, Optional, Sequence, Tuple
 
 import torch
 
-#: Where each network of an experiment lives inside its loss state dict.
-NETWORK_PREFIXES = {
-    # the policy: an actor, or the Q-network of DQN (IQL) or of a mixer's loss (VDN, QMIX)
-    "actor": ("actor_network_params.", "value_network_params.", "local_value_network_params."),
-    # PPO's state-value network, SAC's Q-networks, DDPG's Q-network
-    "critic": ("critic_network_params.", "qvalue_network_params.", "value_network_params."),
-}
-
-
-#: BenchMARL algorithm -> the family of its loss, as a checkpoint's contents tell it
-LOSS_FAMILIES = {"ippo": "ppo", "mappo": "ppo", "isac": "sac", "masac": "sac", "iddpg": "ddpg", "maddpg": "ddpg",
-                 "iql": "q", "vdn": "q", "qmix": "q"}
-#: each family's name in the errors: its algorithms and what its policy outputs
-FAMILY_NAMES = {
-    "ppo": "PPO (IPPO, MAPPO: a stochastic actor, logits or loc and scale, beside a state-value critic)",
-    "sac": "SAC (ISAC, MASAC: a stochastic actor beside Q-networks and a temperature)",
-    "ddpg": "DDPG (IDDPG, MADDPG: a deterministic actor beside a Q-network)",
-    "q": "Q-learning (IQL, VDN, QMIX: the policy is a Q-network, one value per action)",
-}
-
+from benchmarl_mates.losses import family_name, held_description, LossDescription
 
 class CheckpointError(ValueError):
     """A checkpoint does not fit the model it is loaded into; the message names the fix."""
@@ -96,62 +77,39 @@ def _loss_state(checkpoint: str | Path, group: str) -> Dict[str, torch.Tensor]:
     return state[f"loss_{group}"]
 
 
+def checkpoint_description(checkpoint: str | Path, group: str) -> LossDescription:
+    """The description of the loss that wrote ``loss_<group>``, by the networks it holds
+    (``losses.held_description``: its family and where its networks are)."""
+    keys = [k for k in _loss_state(checkpoint, group) if isinstance(k, str)]
+    description = held_description(keys)
+    if description is None:
+        raise CheckpointError(f"{checkpoint}: loss_{group} holds none of the networks of BenchMARL's algorithms "
+                              f"(its keys begin {sorted({k.split('.')[0] for k in keys})}).")
+    return description
+
+
 def network_state(
     checkpoint: str | Path, group: str, network: str, slot: Optional[int] = None
 ) -> Dict[str, torch.Tensor]:
-    """``{name inside the network: tensor}`` of ``network`` ("actor" or "critic").
+    """``{name inside the network: tensor}`` of ``network`` ("actor": the policy, a Q-network
+    where the policy is one; or "critic"), where the checkpoint's own loss keeps it.
 
     ``slot`` picks one Q-network of a loss that stacks several on a leading dim.
     """
-    loss_state = _loss_state(checkpoint, group)
-    for prefix in NETWORK_PREFIXES[network]:
-        tensors = {
-            key[len(prefix):]: value
-            for key, value in loss_state.items()
-            if key.startswith(prefix)
-            and isinstance(value, torch.Tensor)
-            and not key[len(prefix):].startswith("__")
-        }
-        if tensors:
-            break
-    else:
+    description = checkpoint_description(checkpoint, group)
+    held = description.policy if network == "actor" else description.critic_network
+    if held is None:
         raise CheckpointError(
-            f"Checkpoint {checkpoint} has no {network} network in loss_{group} "
-            f"(looked for {NETWORK_PREFIXES[network]})."
-        )
+            f"Checkpoint {checkpoint} has no {network} network in loss_{group}: it was written by a "
+            f"{family_name(description.family)} loss.")
+    tensors = {
+        key[len(held.prefix):]: value
+        for key, value in _loss_state(checkpoint, group).items()
+        if key.startswith(held.prefix) and isinstance(value, torch.Tensor) and not key[len(held.prefix):].startswith("__")
+    }
     if slot is not None:
         tensors = {key: value[slot] for key, value in tensors.items()}
     return tensors
-
-
-def critic_kind(checkpoint: str | Path, group: str) -> str:
-    """``"qvalue"`` if the checkpoint's critic is Q-networks (SAC's stacked ones, DDPG's
-    one), else ``"value"`` (PPO's state-value network)."""
-    state = load_checkpoint(checkpoint).get(f"loss_{group}", {})
-    q_prefixes = ("qvalue_network_params.", "value_network_params.")
-    return "qvalue" if any(k.startswith(q_prefixes) for k in state) else "value"
-
-
-def loss_family(checkpoint: str | Path, group: str) -> str:
-    """The family of the loss that wrote ``loss_<group>`` (a key of :data:`FAMILY_NAMES`), from
-    the networks it holds: PPO's ``critic_network``, SAC's ``qvalue_network`` and
-    ``log_alpha``, DDPG's ``actor_network`` beside a ``value_network``, Q-learning's
-    ``value_network`` (IQL) or ``local_value_network`` (VDN, QMIX) alone."""
-    keys = [k for k in _loss_state(checkpoint, group) if isinstance(k, str)]
-
-    def holds(prefix: str) -> bool:
-        return any(k.startswith(prefix) for k in keys)
-
-    if holds("critic_network_params."):
-        return "ppo"
-    if holds("qvalue_network_params.") or "log_alpha" in keys:
-        return "sac"
-    if holds("actor_network_params.") and holds("value_network_params."):
-        return "ddpg"
-    if holds("value_network_params.") or holds("local_value_network_params."):
-        return "q"
-    raise CheckpointError(f"{checkpoint}: loss_{group} holds none of the networks of BenchMARL's algorithms "
-                          f"(its keys begin {sorted({k.split('.')[0] for k in keys})}).")
 
 
 def agents_held(checkpoint: str | Path, group: str) -> Optional[int]:

@@ -40,12 +40,12 @@ from benchmarl.experiment import Experiment
 
 from benchmarl_mates import arguments
 from benchmarl_mates.algorithms.common import PREREQUISITES_FILE
-from benchmarl_mates.algorithms.variants import ENTRIES
 from benchmarl_mates.prerequisites.run import algorithm_name
 from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
 from benchmarl_mates.compose import compose_config, experiment_from_overrides
 from benchmarl_mates.intervals import mean_ci95
+from benchmarl_mates.losses import DESCRIPTIONS
 from benchmarl_mates.metrics import held_out_metrics
 from benchmarl_mates.tasks.registry import profile_of
 
@@ -181,7 +181,7 @@ def load_policy(experiment: Experiment, checkpoint: Path) -> None:
     team size changed what a centralised critic or a mixer reads (MAPPO, MASAC, MADDPG,
     QMIX), their tensors cannot load, and the policy's alone are (all that acts)."""
     state = load_checkpoint(checkpoint)
-    policy = f"{ENTRIES[algorithm_name(experiment.algorithm_config)].facts.policy_params}."
+    policy = f"{DESCRIPTIONS[algorithm_name(experiment.algorithm_config)].policy.params}."
     for group in experiment.group_map:
         loss, saved = experiment.losses[group], state.get(f"loss_{group}", {})
         current = loss.state_dict()

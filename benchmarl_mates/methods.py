@@ -22,15 +22,14 @@ from typing import Any, Dict, Mapping, Optional, Tuple
 
 from omegaconf import MISSING
 
-from benchmarl_mates.algorithms.common import CENTRALISED_CRITIC, NO_CRITIC, SOLO_CRITIC
-from benchmarl_mates.algorithms.variants import ENTRIES
+from benchmarl_mates.losses import CENTRALISED_CRITIC, DESCRIPTIONS, NO_CRITIC, SOLO_CRITIC
 
 #: every BenchMARL algorithm with a decentralised actor (algorithms/variants.py)
-ALL_ALGORITHMS: Tuple[str, ...] = tuple(ENTRIES)
+ALL_ALGORITHMS: Tuple[str, ...] = tuple(DESCRIPTIONS)
 #: those with a solo critic, whose value head MATES trains and MATES-NH does not: MATES-NH
 #: means something there alone (a centralised critic trains from scratch; a Q-value policy's
 #: last layer is the policy's own, which MATES never trains)
-SOLO_HEAD_ALGORITHMS: Tuple[str, ...] = tuple(n for n, e in ENTRIES.items() if e.facts.critic == SOLO_CRITIC)
+SOLO_HEAD_ALGORITHMS: Tuple[str, ...] = tuple(n for n, d in DESCRIPTIONS.items() if d.critic == SOLO_CRITIC)
 #: the critic every method has where the algorithm's is never built (the Q-value policies):
 #: BenchMARL's own
 PLAIN_CRITIC = "layers/mlp"
@@ -134,14 +133,14 @@ def check_method_algorithm(model: str, algorithm: str) -> None:
     method = METHODS.get(model)
     if method is None or model.startswith("layers/") or algorithm in method.algorithms:
         return
-    if model == "mates_nh" and algorithm in ENTRIES and ENTRIES[algorithm].facts.critic == NO_CRITIC:
+    if model == "mates_nh" and algorithm in DESCRIPTIONS and DESCRIPTIONS[algorithm].critic == NO_CRITIC:
         why = (f"MATES-NH differs from MATES only in the solo critic's value head, and under {algorithm} "
                "the policy is the Q-network, whose last layer is the single-agent policy's own, which MATES "
                "never trains: MATES there trains the adapter alone, which is what MATES-NH would be: use model=mates")
-    elif model == "mates_nh" and algorithm in ENTRIES:
+    elif model == "mates_nh" and algorithm in DESCRIPTIONS:
         why = (f"MATES-NH differs from MATES only in the solo critic's value head, and under "
                f"{algorithm} the critic is BenchMARL's centralised one, trained from scratch: use model=mates")
-    elif algorithm in ENTRIES:
+    elif algorithm in DESCRIPTIONS:
         why = f"{method.label} is the paper's baseline under IPPO and ISAC only"
     else:
         why = f"{algorithm} is not one of the algorithms this package adapts ({', '.join(ALL_ALGORITHMS)})"
@@ -167,9 +166,9 @@ def actor_node(name: str, method: Method) -> dict:
 def critic_node(method: Method, algorithm: str) -> dict:
     """The ``model/critic_for/<name>/<algorithm>`` node: the critic's model and its options
     under ``algorithm`` (BenchMARL's own critic where it is not the solo critic)."""
-    if algorithm in ENTRIES and ENTRIES[algorithm].facts.critic == CENTRALISED_CRITIC:
+    if algorithm in DESCRIPTIONS and DESCRIPTIONS[algorithm].critic == CENTRALISED_CRITIC:
         return {"defaults": [f"/model/{CENTRALISED_CRITIC_MODEL}@_here_", "_self_"], "lr": "${oc.select:model.lr,null}"}
-    if algorithm in ENTRIES and ENTRIES[algorithm].facts.critic == NO_CRITIC:
+    if algorithm in DESCRIPTIONS and DESCRIPTIONS[algorithm].critic == NO_CRITIC:
         return {"defaults": [f"/model/{PLAIN_CRITIC}@_here_", "_self_"]}
     return {"defaults": [f"/model/layers/{method.critic}@_here_", "_self_"], **method.critic_options}
 

@@ -9,8 +9,8 @@ import torch
 from benchmarl.models.mlp import Mlp
 
 from benchmarl_mates.accounting import experiment_parameter_counts
-from benchmarl_mates.algorithms.common import CENTRALISED_CRITIC, MatesAlgorithm, SOLO_CRITIC
-from benchmarl_mates.algorithms.variants import ENTRIES
+from benchmarl_mates.algorithms.common import MatesAlgorithm
+from benchmarl_mates.losses import CENTRALISED_CRITIC, DESCRIPTIONS, SOLO_CRITIC
 from benchmarl_mates.compose import experiment_from_overrides
 from benchmarl_mates.methods import METHODS, model_level_methods
 from benchmarl_mates.models.roles import ADAPTER, FROZEN, SoloBackedConfig, VALUE_HEAD
@@ -37,7 +37,7 @@ def _build(folder, algorithm, model, *extra):
 
 
 def _policy(loss, algorithm):
-    return getattr(loss, ENTRIES[algorithm].facts.policy_params).flatten_keys(".")
+    return getattr(loss, DESCRIPTIONS[algorithm].policy.params).flatten_keys(".")
 
 
 @pytest.fixture(scope="module")
@@ -61,7 +61,7 @@ GRID = [(a, m) for a in NEW for m in model_level_methods() if a in METHODS[m].al
     pytest.param(a, m, marks=() if m == "mates" else pytest.mark.slow) for a, m in GRID
 ])
 def test_every_method_under_every_algorithm_trains_what_it_should(tmp_path, classic, algorithm, method, capsys):
-    facts = ENTRIES[algorithm].facts
+    facts = DESCRIPTIONS[algorithm]
     experiment = _build(tmp_path, algorithm, method)
     printed = capsys.readouterr().out
     assert isinstance(experiment.algorithm, MatesAlgorithm)
@@ -103,7 +103,7 @@ def test_every_method_under_every_algorithm_trains_what_it_should(tmp_path, clas
     in_optimizers = {id(p) for o in experiment.optimizers["agents"].values() for g in o.param_groups for p in g["params"]}
     assert in_optimizers == {id(p) for p in params.values() if p.requires_grad}
     # the frozen solo policy is the solo checkpoint's, bit for bit, where training reads it
-    frozen = [(n, p) for n, p in _policy(loss, algorithm).items() if declared.get(f"{facts.policy_params}.{n}") == FROZEN]
+    frozen = [(n, p) for n, p in _policy(loss, algorithm).items() if declared.get(f"{facts.policy.params}.{n}") == FROZEN]
     assert bool(frozen) == (method in {"mates", "mates_nh", "solo", "solo_visible", "frozen_random"})
     checkpoint = getattr(experiment.model_config, "checkpoint", None)
     if frozen and checkpoint is not None:
@@ -182,7 +182,7 @@ RATES = {"model.lr": 1.1e-4, "critic_model.lr": 2.2e-4, "algorithm.alpha_lr": 3.
 
 @pytest.mark.parametrize("algorithm", list(NEW))
 def test_each_learning_rate_setting_reaches_the_tensors_it_names(tmp_path, algorithm, capsys):
-    facts = ENTRIES[algorithm].facts
+    facts = DESCRIPTIONS[algorithm]
     given = {k: v for k, v in RATES.items() if k == "model.lr" or (k == "critic_model.lr" and facts.critic_loss)
              or (k == "algorithm.alpha_lr" and algorithm in ("isac", "masac")) or (k == "algorithm.mixer_lr" and algorithm == "qmix")}
     experiment = _build(tmp_path, algorithm, "mates", *(f"{k}={v}" for k, v in given.items()))

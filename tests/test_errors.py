@@ -268,6 +268,26 @@ def test_a_discrete_ppo_actor_and_a_q_network_of_the_same_shapes_are_told_apart(
         experiment_from_overrides(command)
 
 
+@pytest.mark.parametrize("trained,used", [("ippo", "iql"), ("iql", "ippo")])
+def test_a_model_level_solo_network_of_another_family_is_refused_by_what_the_checkpoint_holds(tmp_path, trained, used):
+    # BenchMARL's own algorithm with this package's model (model=layers/mates): no algorithm
+    # of this package checks the checkpoint, so the model reads which network the checkpoint's
+    # loss holds in its policy's place (an IPPO actor's logits have a Q-network's shapes)
+    from benchmarl_mates.tasks.registry import profile_of
+
+    discrete = "experiment.prefer_continuous_actions=false"
+    solo = experiment_from_overrides([*ci_overrides(tmp_path, "mates", "vmas/navigation", discrete)[1:],
+                                      f"algorithm={trained}"]).model_config.checkpoint
+    backbone = profile_of("vmas/navigation").solo_network()
+    spelled = ",".join(f"{k}:{v if v is not None else 'null'}" for k, v in backbone.items()).replace(" ", "")
+    command = [f"algorithm={used}", "model=layers/mates", "task=vmas/navigation", "experiment=ci", discrete,
+               f"experiment.save_folder={tmp_path}", f"model.backbone={{{spelled}}}", f"model.checkpoint={solo}"]
+    theirs, ours = ("PPO", "a Q-network") if trained == "ippo" else ("Q-learning", "an actor")
+    with pytest.raises(CheckpointError, match=rf"The solo policy in .*: the checkpoint was written by a {theirs} \(.*\) "
+                                              rf"loss, but this run's policy is {ours}"):
+        experiment_from_overrides(command)
+
+
 def _without_record(tmp_path, checkpoint):
     """A copy of ``checkpoint`` as a user's own BenchMARL run would leave it (no run.json)."""
     import shutil

@@ -18,13 +18,12 @@ algorithms hand over only those with ``requires_grad``, each group at the rate o
 setting that names it (``algorithms/learning_rates.py``), printed at set-up.
 
 What differs between BenchMARL's algorithms is said once per algorithm, in its
-:class:`LossFacts` (``algorithms/variants.py``).
+:class:`~benchmarl_mates.losses.LossDescription` (``losses.py``).
 """
 from __future__ import annotations
 
 import dataclasses
 import json
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, List, Optional, Set, Tuple
 
@@ -33,9 +32,10 @@ from benchmarl.algorithms import algorithm_config_registry
 from benchmarl.models import MlpConfig
 
 from benchmarl_mates.accounting import report_parameters
+from benchmarl_mates.algorithms.solo_weights import write_solo_weights
 from benchmarl_mates.algorithms.learning_rates import describe, EXPERIMENT_LR, param_group, Rate
 from benchmarl_mates.atomic_write import write_text_atomically
-from benchmarl_mates.checkpoints import LOSS_FAMILIES
+from benchmarl_mates.losses import CENTRALISED_CRITIC, DESCRIPTIONS, LossDescription, NO_CRITIC
 from benchmarl_mates.models.external_network import EXTERNAL
 from benchmarl_mates.models.roles import apply_roles, loss_roles, SoloBackedConfig
 from benchmarl_mates.option_checks import check_algorithm, check_experiment, check_option, settings_from, trained_frames
@@ -56,37 +56,6 @@ PREREQUISITES_FILE = "prerequisites.json"
 def model_lr(model_config) -> Optional[float]:
     """The model config's own learning rate (this package's models have one), else ``None``."""
     return getattr(model_config, "lr", None)
-
-
-#: where the critic of a MATES algorithm comes from (``LossFacts.critic``)
-SOLO_CRITIC = "solo"  # decentralised: the solo critic, frozen behind its own adapters
-CENTRALISED_CRITIC = "centralised"  # BenchMARL's own, from scratch: no solo critic read its input
-NO_CRITIC = "none"  # the policy is the Q-network (a mixer, if any, trains from scratch)
-
-
-@dataclass(frozen=True)
-class LossFacts:
-    """What MATES needs of a BenchMARL algorithm's losses, said once per algorithm.
-
-    Args:
-        actor_loss: BenchMARL's name of the optimizer that trains the policy (at ``model.lr``).
-        critic_loss: the critic's (at ``critic_model.lr``); ``None`` where the policy is the
-            Q-network.
-        critic: :data:`SOLO_CRITIC`, :data:`CENTRALISED_CRITIC` or :data:`NO_CRITIC`.
-        solo: the algorithm of the solo phase: this one with one agent, named as the
-            independent algorithm it then is (a centralised critic of one agent reads that
-            agent alone; a mixer of one agent's value has nothing to factorise), so its
-            solo runs are that algorithm's, cached once.
-        policy_params: where the loss keeps the policy's parameters (TorchRL's functional
-            copy: ``actor_network_params``; the Q-network of DQN's ``value_network_params``,
-            of QMIX's and VDN's ``local_value_network_params``).
-    """
-
-    actor_loss: str
-    critic_loss: Optional[str]
-    critic: str
-    solo: str
-    policy_params: str = "actor_network_params"
 
 
 #: BenchMARL algorithm name -> its MATES config class (filled by ``algorithms/variants.py``)
@@ -122,9 +91,10 @@ def check_restored_run(experiment) -> None:
 
 class MatesAlgorithm:
     """Mixin, before a BenchMARL algorithm in the bases (``algorithms/variants.py`` makes
-    one class per algorithm from its :class:`LossFacts`, its ``facts``)."""
+    one class per algorithm with its :class:`~benchmarl_mates.losses.LossDescription`, its
+    ``description``)."""
 
-    facts: LossFacts
+    description: LossDescription
 
     def __init__(self, solo: Dict, **kwargs):
         super().__init__(**kwargs)
@@ -139,7 +109,7 @@ class MatesAlgorithm:
         trained_frames(self.experiment_config, self.on_policy)
         name = task_name(self.experiment.task)
         check_algorithm_task(algorithm_name(self.experiment.algorithm_config), name)
-        if self.facts.critic == NO_CRITIC and getattr(self.model_config, "train_head", False):
+        if self.description.critic == NO_CRITIC and getattr(self.model_config, "train_head", False):
             print(f"[benchmarl-mates] model.train_head=true under {algorithm_name(self.experiment.algorithm_config)}: "
                   "the policy is the Q-network, so its last layer, the single-agent policy's own, trains: partial "
                   "fine-tuning of the solo policy, not MATES (whose solo policy stays frozen)", flush=True)
@@ -169,7 +139,7 @@ class MatesAlgorithm:
             print(f"[benchmarl-mates] solo.policy={self.solo.policy} came without a critic (solo.critic unset): the "
                   "critic is BenchMARL's MLP (layers/mlp), trained from scratch", flush=True)
         elif self.solo.critic:
-            which = ("centralised, BenchMARL's own from scratch" if self.facts.critic == CENTRALISED_CRITIC
+            which = ("centralised, BenchMARL's own from scratch" if self.description.critic == CENTRALISED_CRITIC
                      else "none: the policy is the Q-network")
             raise ValueError(f"solo.critic={self.solo.critic}: under this algorithm the critic is {which}, so no "
                              "solo critic is read; drop solo.critic.")
@@ -262,7 +232,7 @@ class MatesAlgorithm:
         """What this algorithm's solo checkpoint must hold beyond its record and shapes
         (arguments of ``check_prerequisite_checkpoint``): the loss family of its solo
         algorithm, read from the checkpoint's own contents."""
-        return {"family": LOSS_FAMILIES[self.facts.solo]}
+        return {"family": DESCRIPTIONS[self.description.solo].family}
 
     def solo_networks(self, task: str) -> Tuple[Dict, Dict]:
         """The solo actor's and critic's model config dicts: the models' backbones, or the
@@ -290,10 +260,10 @@ class MatesAlgorithm:
 
     def plain_algorithm_config(self, algorithm: Optional[str] = None):
         """This run's BenchMARL algorithm fields as the MATES config of ``algorithm``
-        (default: the solo phase's, ``facts.solo``), the fields that algorithm lacks at its
+        (default: the solo phase's, ``description.solo``), the fields that algorithm lacks at its
         yaml's values and the MATES-only ones at their defaults (e.g. no critic warm-up):
         what the prerequisite runs train with."""
-        name = algorithm or self.facts.solo
+        name = algorithm or self.description.solo
         base = algorithm_config_registry[name]
         fields = algorithm_fields(self.experiment.algorithm_config)
         values = {f.name: fields[f.name] if f.name in fields else getattr(base.get_from_yaml(), f.name)
@@ -310,17 +280,18 @@ class MatesAlgorithm:
     def _get_loss(self, group: str, policy_for_loss, continuous: bool):
         loss, use_target = super()._get_loss(group, policy_for_loss, continuous)
         apply_roles(loss, loss_roles(loss))
-        if not any(p.requires_grad for p in getattr(loss, self.facts.policy_params).values(True, True)):
+        if not any(p.requires_grad for p in getattr(loss, self.description.policy.params).values(True, True)):
             loss.requires_grad_(False)  # nothing of the policy trains (Solo, Random policy)
+        write_solo_weights(loss, self.description)
         # nothing to train keeps target == online: no target updater
         return loss, use_target and any(p.requires_grad for p in loss.parameters())
 
     def learning_rates(self, loss) -> Dict[str, List[Tuple[Rate, Optional[Set[int]]]]]:
         """``{loss name: [(rate, ids of the parameters it takes, or None: the rest)]}``
         (``algorithms/learning_rates.py``); a loss not named here trains at ``experiment.lr``."""
-        rates = {self.facts.actor_loss: [(Rate("model.lr", model_lr(self.model_config)), None)]}
-        if self.facts.critic_loss is not None:
-            rates[self.facts.critic_loss] = [(Rate("critic_model.lr", model_lr(self.critic_model_config)), None)]
+        rates = {self.description.actor_loss: [(Rate("model.lr", model_lr(self.model_config)), None)]}
+        if self.description.critic_loss is not None:
+            rates[self.description.critic_loss] = [(Rate("critic_model.lr", model_lr(self.critic_model_config)), None)]
         return rates
 
     def _get_parameters(self, group: str, loss) -> Dict[str, List[Dict]]:

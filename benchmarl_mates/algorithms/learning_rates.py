@@ -61,7 +61,8 @@ class TemperatureRate:
         self.alpha_lr = alpha_lr
 
     def learning_rates(self, loss) -> Dict[str, List]:
-        return {**super().learning_rates(loss), "loss_alpha": [(Rate("algorithm.alpha_lr", self.alpha_lr), None)]}
+        return {**super().learning_rates(loss),
+                self.description.temperature.loss: [(Rate("algorithm.alpha_lr", self.alpha_lr), None)]}
 
 
 class MixerRate:
@@ -77,7 +78,7 @@ class MixerRate:
 
     def learning_rates(self, loss) -> Dict[str, List]:
         rates = super().learning_rates(loss)
-        policy = {id(p) for p in getattr(loss, self.facts.policy_params).values(True, True)}
-        (policy_rate, _), = rates[self.facts.actor_loss]
-        rates[self.facts.actor_loss] = [(policy_rate, policy), (Rate("algorithm.mixer_lr", self.mixer_lr), None)]
+        policy = {id(p) for p in getattr(loss, self.description.policy.params).values(True, True)}
+        (policy_rate, _), = rates[self.description.actor_loss]
+        rates[self.description.actor_loss] = [(policy_rate, policy), (Rate("algorithm.mixer_lr", self.mixer_lr), None)]
         return rates

@@ -53,8 +53,8 @@ on expert and agent samples, the mean shaping term and the mean native reward.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any, Dict, Type
+from dataclasses import dataclass
+from typing import Any, Dict
 
 import torch
 import torch.nn.functional as F
@@ -62,8 +62,8 @@ from tensordict import TensorDictBase
 from torch import nn
 from torchrl.modules import MLP
 
-from benchmarl.algorithms.common import Algorithm
 
+from benchmarl_mates.algorithms.classes import algorithm_classes
 from benchmarl_mates.algorithms.variants import MatesIppo, MatesIppoConfig, MatesIsac, MatesIsacConfig
 from benchmarl_mates.option_checks import check_options, settings_from
 from benchmarl_mates.prerequisites.demonstrations import Demonstrations
@@ -241,31 +241,9 @@ class PegMarl:
         return logs
 
 
-class PegMarlIppo(PegMarl, MatesIppo):
-    """PegMARL with BenchMARL's IPPO as learner: the batch is shaped before GAE."""
-
-
-@dataclass
-class PegMarlIppoConfig(MatesIppoConfig):
-    """IPPO's config, the ``solo`` and ``pegmarl`` settings; selects :class:`PegMarlIppo`."""
-
-    pegmarl: Dict[str, Any] = field(default_factory=dict)
-
-    @staticmethod
-    def associated_class() -> Type[Algorithm]:
-        return PegMarlIppo
-
-
-class PegMarlIsac(PegMarl, MatesIsac):
-    """PegMARL with BenchMARL's ISAC as learner: the batch is shaped when collected."""
-
-
-@dataclass
-class PegMarlIsacConfig(MatesIsacConfig):
-    """ISAC's config, the ``solo`` and ``pegmarl`` settings; selects :class:`PegMarlIsac`."""
-
-    pegmarl: Dict[str, Any] = field(default_factory=dict)
-
-    @staticmethod
-    def associated_class() -> Type[Algorithm]:
-        return PegMarlIsac
+PegMarlIppo, PegMarlIppoConfig = algorithm_classes(
+    "PegMarlIppo", (PegMarl, MatesIppo), MatesIppoConfig, __name__,
+    "PegMARL with BenchMARL's IPPO as learner: the batch is shaped before GAE.", nodes=("pegmarl",))
+PegMarlIsac, PegMarlIsacConfig = algorithm_classes(
+    "PegMarlIsac", (PegMarl, MatesIsac), MatesIsacConfig, __name__,
+    "PegMARL with BenchMARL's ISAC as learner: the batch is shaped when collected.", nodes=("pegmarl",))

@@ -31,8 +31,8 @@ and the dataset's size in labels; ``train/<group>/label_age`` per update.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Any, Dict, Iterable, Tuple, Type
+from dataclasses import dataclass
+from typing import Any, Dict, Iterable, Tuple
 
 import torch
 from tensordict import TensorDict, TensorDictBase
@@ -42,10 +42,10 @@ from torchrl.envs import InitTracker, TransformedEnv
 from torchrl.envs.utils import ExplorationType, exploration_type, set_exploration_type
 from torchrl.objectives import LossModule
 
-from benchmarl.algorithms.common import Algorithm
 
 from benchmarl_mates.algorithms.common import model_lr
 from benchmarl_mates.algorithms.learning_rates import param_group, Rate
+from benchmarl_mates.algorithms.classes import algorithm_classes
 from benchmarl_mates.algorithms.variants import MatesIppo, MatesIppoConfig, MatesIsac, MatesIsacConfig
 from benchmarl_mates.accounting import report_parameters
 from benchmarl_mates.checkpoints import copy_tensors, network_state
@@ -259,33 +259,9 @@ class R2bc:
         return loss_vals
 
 
-class R2bcIppo(R2bc, MatesIppo):
-    """R2BC whose expert is Classic MARL trained with IPPO (IPPO's collection settings)."""
-
-
-@dataclass
-class R2bcIppoConfig(MatesIppoConfig):
-    """IPPO's config (the expert's) and the ``expert`` settings; selects :class:`R2bcIppo`."""
-
-    expert: Dict[str, Any] = field(default_factory=dict)
-    r2bc: Dict[str, Any] = field(default_factory=dict)
-
-    @staticmethod
-    def associated_class() -> Type[Algorithm]:
-        return R2bcIppo
-
-
-class R2bcIsac(R2bc, MatesIsac):
-    """R2BC whose expert is Classic MARL trained with ISAC (ISAC's replay settings)."""
-
-
-@dataclass
-class R2bcIsacConfig(MatesIsacConfig):
-    """ISAC's config (the expert's) and the ``expert`` settings; selects :class:`R2bcIsac`."""
-
-    expert: Dict[str, Any] = field(default_factory=dict)
-    r2bc: Dict[str, Any] = field(default_factory=dict)
-
-    @staticmethod
-    def associated_class() -> Type[Algorithm]:
-        return R2bcIsac
+R2bcIppo, R2bcIppoConfig = algorithm_classes(
+    "R2bcIppo", (R2bc, MatesIppo), MatesIppoConfig, __name__,
+    "R2BC whose expert is Classic MARL trained with IPPO (IPPO's collection settings).", nodes=("expert", "r2bc"))
+R2bcIsac, R2bcIsacConfig = algorithm_classes(
+    "R2bcIsac", (R2bc, MatesIsac), MatesIsacConfig, __name__,
+    "R2BC whose expert is Classic MARL trained with ISAC (ISAC's replay settings).", nodes=("expert", "r2bc"))

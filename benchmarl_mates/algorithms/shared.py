@@ -63,14 +63,14 @@ class SharedModules:
         if not shared_parameter_ids(loss.actor_network, loss.critic_network):
             return parameters
         self._shared_groups.add(group)
-        actor_loss = self.facts.actor_loss
+        actor_loss = self.description.actor_loss
         together = {id(p): p for groups in parameters.values() for g in groups for p in g["params"]}
         rate = Rate("model.lr", model_lr(self.model_config))
         return {actor_loss: [param_group(together.values(), rate, self.experiment_config.lr)]}
 
     def process_loss_vals(self, group: str, loss_vals: TensorDictBase) -> TensorDictBase:
         loss_vals = super().process_loss_vals(group, loss_vals)
-        actor_loss, critic_loss = self.facts.actor_loss, self.facts.critic_loss
+        actor_loss, critic_loss = self.description.actor_loss, self.description.critic_loss
         # with algorithm.critic_coef=0 torchrl computes no critic loss: the actor's is the sum
         if group in self._shared_groups and critic_loss in loss_vals.keys():
             loss_vals.set(actor_loss, loss_vals[actor_loss] + loss_vals[critic_loss])

@@ -1,12 +1,11 @@
-"""MATES under every BenchMARL algorithm with a decentralised actor: one entry each.
+"""MATES under every BenchMARL algorithm with a decentralised actor: one class each.
 
-An entry is BenchMARL's algorithm class under the one mixin
-(:class:`~benchmarl_mates.algorithms.common.MatesAlgorithm`), the facts its loss needs
-(:class:`~benchmarl_mates.algorithms.common.LossFacts`: which loss trains the policy and
-which the critic, where the critic comes from, what the solo phase trains) and, where an
-algorithm needs more, a behaviour before the mixin. From each entry this module makes
-``Mates<Algorithm>`` and its config ``Mates<Algorithm>Config`` (BenchMARL's config and the
-``solo`` settings node), module attributes like any class, so that configs pickle.
+Each is BenchMARL's algorithm class under the one mixin
+(:class:`~benchmarl_mates.algorithms.common.MatesAlgorithm`) with its loss's description
+(``losses.py``: which loss trains the policy and which the critic, where the critic comes
+from, what the solo phase trains) and, where an algorithm needs more, behaviours before
+the mixin; ``Mates<Algorithm>Config`` is BenchMARL's config with their fields and the
+``solo`` settings node (``algorithms/classes.py``, the one way classes are made here).
 
 What each family means for MATES:
 
@@ -29,10 +28,6 @@ know the team yet: ISAC's solo Q-networks, the centralised critics of MAPPO, MAS
 """
 from __future__ import annotations
 
-import dataclasses
-from dataclasses import dataclass, field
-from typing import Any, Dict, Tuple, Type
-
 from benchmarl.algorithms import (
     Iddpg,
     IddpgConfig,
@@ -53,84 +48,34 @@ from benchmarl.algorithms import (
     Vdn,
     VdnConfig,
 )
-from benchmarl.algorithms.common import Algorithm, AlgorithmConfig
-
-from benchmarl_mates.algorithms.common import (
-    CENTRALISED_CRITIC,
-    LossFacts,
-    MATES_CONFIGS,
-    MatesAlgorithm,
-    NO_CRITIC,
-    SOLO_CRITIC,
-)
+from benchmarl_mates.algorithms.classes import algorithm_classes
+from benchmarl_mates.algorithms.common import MATES_CONFIGS, MatesAlgorithm
 from benchmarl_mates.algorithms.isac import SoloQSlots
 from benchmarl_mates.algorithms.learning_rates import MixerRate, TemperatureRate
 from benchmarl_mates.algorithms.shared import SharedModules
 from benchmarl_mates.algorithms.warmup import CriticWarmup
+from benchmarl_mates.losses import DESCRIPTIONS
 
 
-@dataclass(frozen=True)
-class Entry:
-    """One BenchMARL algorithm under MATES: its class and config, its loss facts, and the
-    behaviours it needs beyond the mixin (each with its ``config_fields``, if any)."""
-
-    algorithm: Type[Algorithm]
-    config: Type[AlgorithmConfig]
-    facts: LossFacts
-    behaviours: Tuple[type, ...] = ()
+def _mates(name, algorithm, config, *behaviours):
+    """``Mates<Algorithm>`` and its config, for BenchMARL's algorithm ``name``."""
+    return algorithm_classes(
+        f"Mates{algorithm.__name__}", (*behaviours, MatesAlgorithm, algorithm), config, __name__,
+        f":class:`~benchmarl.algorithms.{algorithm.__name__}` for this package's models.",
+        description=DESCRIPTIONS[name], nodes=("solo",))
 
 
-PPO = dict(actor_loss="loss_objective", critic_loss="loss_critic")
-SAC = dict(actor_loss="loss_actor", critic_loss="loss_qvalue")
-DDPG = dict(actor_loss="loss_actor", critic_loss="loss_value")
-Q_POLICY = dict(actor_loss="loss", critic_loss=None, critic=NO_CRITIC)
+MatesIppo, MatesIppoConfig = _mates("ippo", Ippo, IppoConfig, SharedModules)
+MatesMappo, MatesMappoConfig = _mates("mappo", Mappo, MappoConfig, CriticWarmup)
+MatesIsac, MatesIsacConfig = _mates("isac", Isac, IsacConfig, SoloQSlots, CriticWarmup, TemperatureRate)
+MatesMasac, MatesMasacConfig = _mates("masac", Masac, MasacConfig, CriticWarmup, TemperatureRate)
+MatesIddpg, MatesIddpgConfig = _mates("iddpg", Iddpg, IddpgConfig)
+MatesMaddpg, MatesMaddpgConfig = _mates("maddpg", Maddpg, MaddpgConfig, CriticWarmup)
+MatesIql, MatesIqlConfig = _mates("iql", Iql, IqlConfig)
+MatesVdn, MatesVdnConfig = _mates("vdn", Vdn, VdnConfig)
+MatesQmix, MatesQmixConfig = _mates("qmix", Qmix, QmixConfig, MixerRate)
 
-#: BenchMARL's algorithm name -> its MATES entry
-ENTRIES: Dict[str, Entry] = {
-    "ippo": Entry(Ippo, IppoConfig, LossFacts(**PPO, critic=SOLO_CRITIC, solo="ippo"), (SharedModules,)),
-    "mappo": Entry(Mappo, MappoConfig, LossFacts(**PPO, critic=CENTRALISED_CRITIC, solo="ippo"), (CriticWarmup,)),
-    "isac": Entry(Isac, IsacConfig, LossFacts(**SAC, critic=SOLO_CRITIC, solo="isac"),
-                  (SoloQSlots, CriticWarmup, TemperatureRate)),
-    "masac": Entry(Masac, MasacConfig, LossFacts(**SAC, critic=CENTRALISED_CRITIC, solo="isac"),
-                   (CriticWarmup, TemperatureRate)),
-    "iddpg": Entry(Iddpg, IddpgConfig, LossFacts(**DDPG, critic=SOLO_CRITIC, solo="iddpg")),
-    "maddpg": Entry(Maddpg, MaddpgConfig, LossFacts(**DDPG, critic=CENTRALISED_CRITIC, solo="iddpg"), (CriticWarmup,)),
-    "iql": Entry(Iql, IqlConfig, LossFacts(**Q_POLICY, solo="iql", policy_params="value_network_params")),
-    "vdn": Entry(Vdn, VdnConfig, LossFacts(**Q_POLICY, solo="iql", policy_params="local_value_network_params")),
-    "qmix": Entry(Qmix, QmixConfig, LossFacts(**Q_POLICY, solo="iql", policy_params="local_value_network_params"),
-                  (MixerRate,)),
-}
-
-
-def _make(entry: Entry) -> Tuple[type, type]:
-    """``Mates<Algorithm>`` and ``Mates<Algorithm>Config`` of ``entry``, in this module."""
-    title = f"Mates{entry.algorithm.__name__}"
-    algorithm = type(title, (*entry.behaviours, MatesAlgorithm, entry.algorithm), {
-        "facts": entry.facts,
-        "__module__": __name__,
-        "__doc__": f":class:`~benchmarl.algorithms.{entry.algorithm.__name__}` for this package's models.",
-    })
-    fields = [
-        *((f, t, field(default=d)) for b in entry.behaviours for f, t, d in getattr(b, "config_fields", ())),
-        # the solo settings node (a dict, so that BenchMARL's reload can update it)
-        ("solo", Dict[str, Any], field(default_factory=dict)),
-    ]
-    config = dataclasses.make_dataclass(
-        f"{title}Config", fields, bases=(entry.config,),
-        namespace={
-            "associated_class": staticmethod(lambda: algorithm),
-            "__doc__": f"{entry.config.__name__} and the ``solo`` settings; selects :class:`{title}`.",
-        },
-    )
-    config.__module__ = __name__
-    return algorithm, config
-
-
-for _name, _entry in ENTRIES.items():
-    _algorithm, _config = _make(_entry)
-    globals()[_algorithm.__name__] = _algorithm
-    globals()[_config.__name__] = _config
-    MATES_CONFIGS[_name] = _config
-
-#: the classes made here, e.g. ``MatesMappo`` and ``MatesMappoConfig``
-__all__ = [name for c in MATES_CONFIGS.values() for name in (c.associated_class().__name__, c.__name__)]
+MATES_CONFIGS.update(
+    ippo=MatesIppoConfig, mappo=MatesMappoConfig, isac=MatesIsacConfig, masac=MatesMasacConfig,
+    iddpg=MatesIddpgConfig, maddpg=MatesMaddpgConfig, iql=MatesIqlConfig, vdn=MatesVdnConfig, qmix=MatesQmixConfig,
+)

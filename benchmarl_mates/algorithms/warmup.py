@@ -15,9 +15,6 @@ from tensordict import TensorDictBase
 
 from benchmarl_mates.option_checks import check_option
 
-#: SAC's temperature loss, held with the actor (it follows the actor's entropy)
-TEMPERATURE_LOSS = "loss_alpha"
-
 
 class CriticWarmup:
     """Behaviour: ``critic_warmup_frames`` (a field of the algorithm's config, default 0)."""
@@ -32,5 +29,7 @@ class CriticWarmup:
     def process_loss_vals(self, group: str, loss_vals: TensorDictBase) -> TensorDictBase:
         loss_vals = super().process_loss_vals(group, loss_vals)
         if self.experiment.total_frames <= self.critic_warmup_frames:
-            return loss_vals.exclude(self.facts.actor_loss, TEMPERATURE_LOSS)
+            # SAC's temperature loss is held with the actor (it follows the actor's entropy)
+            temperature = self.description.temperature
+            return loss_vals.exclude(self.description.actor_loss, *((temperature.loss,) if temperature else ()))
         return loss_vals

@@ -18,7 +18,8 @@ from torch import nn
 from benchmarl.models import model_config_registry
 from benchmarl.models.common import Model, ModelConfig, parse_model_config
 
-from benchmarl_mates.checkpoints import CheckpointError, copy_tensors, FAMILY_NAMES, loss_family, network_state
+from benchmarl_mates.checkpoints import checkpoint_description, CheckpointError, copy_tensors, network_state
+from benchmarl_mates.losses import family_name
 from benchmarl_mates.models.external_network import EXTERNAL, ExternalNetworkConfig
 from benchmarl_mates.models.roles import apply_roles, FINETUNED, FROZEN, NETWORK, RoleModel, SoloBackedConfig, VALUE_HEAD
 from benchmarl_mates.models.solo_view import key_name, solo_view_for
@@ -121,9 +122,14 @@ class SoloNetwork(RoleModel, Model):
             size = self.input_spec[self.view_key].shape[-1]
             self.view = solo_view_for(solo_view, [self.view_key], [size], self.device)
         self.checkpoint = checkpoint
+        # the weights of a network that brings its own (an outside module), as built: what a
+        # loss that re-samples its copies (SAC's Q-slots) gets back (write_solo_weights)
+        self.carried = None
         if checkpoint is not None:
             self.load_solo(self.model.named_parameters(), slot=q_slot)
-        elif not random_backbone and not getattr(self.model, "carries_weights", False):
+        elif getattr(self.model, "carries_weights", False):
+            self.carried = {n: p.detach().clone() for n, p in self.model.named_parameters()}
+        elif not random_backbone:
             raise ValueError(
                 f"{type(self).__name__} for group '{self.agent_group}' ({role}) has no solo "
                 "checkpoint. Set solo.checkpoint (Hydra) / checkpoint (Python) to the solo "
@@ -132,14 +138,24 @@ class SoloNetwork(RoleModel, Model):
                 "random_backbone=True is only for the frozen-random-backbone ablation."
             )
 
+    @torch.no_grad()
+    def write_solo_weights(self, named_params: Iterable[Tuple[str, torch.Tensor]], slot: Optional[int] = None) -> None:
+        """Writes the solo weights into ``named_params`` (names as inside ``self.model``; e.g.
+        a loss's copy of them), whatever their source: the solo checkpoint (its Q-network
+        ``slot``), or the weights an outside network came with; a random backbone keeps
+        what ``named_params`` hold."""
+        if self.checkpoint is not None:
+            self.load_solo(named_params, slot=slot)
+        elif self.carried is not None:
+            copy_tensors(named_params, self.carried, where=f"the solo network {self.model.source}")
+
     def load_solo(
         self, named_params: Iterable[Tuple[str, torch.Tensor]], slot: Optional[int] = None
     ) -> None:
         """Copies the solo network (Q-network ``slot``) into ``named_params`` (names as
         inside ``self.model``), with this model's checks (see ``checkpoints.copy_tensors``)."""
         network = "critic" if self.is_critic else "actor"
-        if self.is_critic:
-            self._check_critic_kind()
+        self._check_network_kind()
         copy_tensors(
             named_params,
             network_state(self.checkpoint, self.agent_group, network, slot),
@@ -151,19 +167,32 @@ class SoloNetwork(RoleModel, Model):
             ),
         )
 
-    def _check_critic_kind(self) -> None:
-        # continuous Q(o, a) reads the action; discrete SAC's Q(o, .) writes one value per action
+    def _check_network_kind(self) -> None:
+        """Refuses a checkpoint whose network of this role is of another kind than this
+        model, by the checkpoint's own loss (``losses.py``): a Q-value policy reads a
+        Q-learning loss's Q-network, any other policy an actor; a Q-network critic
+        (continuous Q(o, a) reads the action; discrete SAC's Q(o, .) writes one value per
+        action) a SAC or DDPG loss's Q-networks, a state-value critic PPO's."""
+        family = checkpoint_description(self.checkpoint, self.agent_group).family
         q_network = any(key[-1] == "action" for key in self.in_keys if isinstance(key, tuple)) or any(
             key_name(key) == "action_value" for key in self.out_keys)
-        family = loss_family(self.checkpoint, self.agent_group)
-        if family == "q" or q_network != (family in ("sac", "ddpg")):
-            held = "no critic (its policy is the Q-network)" if family == "q" else (
-                "Q-networks" if family in ("sac", "ddpg") else "a state-value network")
+        if not self.is_critic:
+            if q_network == (family == "q"):
+                return
             raise CheckpointError(
-                f"The solo critic in {self.checkpoint}: the checkpoint was written by a {FAMILY_NAMES[family]} loss and "
-                f"holds {held}, but this run's critic is {'a Q-network' if q_network else 'a state-value network'}: "
-                "train the solo phase with this run's algorithm (leave solo.checkpoint and critic_model.checkpoint unset)."
-            )
+                f"The solo policy in {self.checkpoint}: the checkpoint was written by a {family_name(family)} loss, "
+                f"but this run's policy is {'a Q-network' if q_network else 'an actor'}: train the solo phase with "
+                "this run's algorithm (leave solo.checkpoint and model.checkpoint unset), or point model.checkpoint "
+                "at a checkpoint of this run's algorithm family.")
+        if family != "q" and q_network == (family in ("sac", "ddpg")):
+            return
+        held = "no critic (its policy is the Q-network)" if family == "q" else (
+            "Q-networks" if family in ("sac", "ddpg") else "a state-value network")
+        raise CheckpointError(
+            f"The solo critic in {self.checkpoint}: the checkpoint was written by a {family_name(family)} loss and "
+            f"holds {held}, but this run's critic is {'a Q-network' if q_network else 'a state-value network'}: "
+            "train the solo phase with this run's algorithm (leave solo.checkpoint and critic_model.checkpoint unset)."
+        )
 
     def solo_networks(self) -> List[Tuple[str, "SoloNetwork"]]:
         return [("", self)]

@@ -17,13 +17,12 @@ import torch
 
 from benchmarl_mates.checkpoints import (
     agents_held,
+    checkpoint_description,
     CheckpointError,
-    critic_kind,
-    FAMILY_NAMES,
     load_checkpoint,
-    loss_family,
     network_state,
 )
+from benchmarl_mates.losses import family_name
 from benchmarl_mates.option_checks import check_options
 from benchmarl_mates.prerequisites.cache import cache_setting, default_cache_dir
 from benchmarl_mates.prerequisites.run import find_record, PrerequisiteRun
@@ -211,7 +210,7 @@ def check_prerequisite_checkpoint(
     labels the agents of any team the same way (the team-size evaluation of an R2BC run
     rebuilds it at other sizes). ``q_networks`` (ISAC's): the critic must be that many
     stacked Q-networks, one per slot of SAC's loss. ``family`` (a key of
-    ``checkpoints.FAMILY_NAMES``): the loss family the checkpoint's own contents must show,
+    ``losses.FAMILIES``): the loss family the checkpoint's own contents must show,
     whatever its record says (a discrete PPO actor has the shapes of a Q-network).
     ``fix``: what each refusal asks for (default: speaks of ``<kind>.checkpoint``).
     """
@@ -265,11 +264,11 @@ def _check_family(checkpoint: str, groups: Sequence[str], family: Optional[str],
     """Refuses a checkpoint whose loss is not of ``family`` (``None``: no check), by what it
     holds, ending with ``fix``."""
     for group in groups if family is not None else []:
-        found = loss_family(checkpoint, group)
+        found = checkpoint_description(checkpoint, group).family
         if found != family:
             raise CheckpointError(
-                f"The {kind} checkpoint {checkpoint} was written by a {FAMILY_NAMES[found]} loss, and this "
-                f"run's algorithm reads a {FAMILY_NAMES[family]} one: its policy's outputs would be read as "
+                f"The {kind} checkpoint {checkpoint} was written by a {family_name(found)} loss, and this "
+                f"run's algorithm reads a {family_name(family)} one: its policy's outputs would be read as "
                 f"something else. {fix}"
             )
 
@@ -278,7 +277,8 @@ def _check_q_networks(checkpoint: str, groups: Sequence[str], n: Optional[int], 
     """Refuses Q-networks that are not ``n`` stacked ones (``n=None``: no check), ending
     with ``fix``. A state-value critic is left to the solo network's own check, which names it."""
     for group in groups if n is not None else []:
-        if critic_kind(checkpoint, group) != "qvalue":
+        held = checkpoint_description(checkpoint, group).critic_network
+        if held is None or held.slots is None:  # no stacked Q-networks: the solo network's own check names it
             continue
         critic = network_state(checkpoint, group, "critic")
         if {tuple(v.shape[:1]) for v in critic.values()} == {(n,)} and all(v.dim() >= 2 for v in critic.values()):

@@ -3,7 +3,9 @@ from __future__ import annotations
 
 from typing import Dict
 
+from benchmarl_mates.losses import DESCRIPTIONS
 from benchmarl_mates.option_checks import check_options
+from benchmarl_mates.tasks.plugins import load_task_plugins
 from benchmarl_mates.tasks.pogema.task import LIFELONG_PROFILE
 from benchmarl_mates.tasks.profile import require_team, TaskProfile
 from benchmarl_mates.tasks.vmas import DISCOVERY_LIDAR_PROFILE, DISCOVERY_HINT, NAVIGATION_PROFILE
@@ -24,9 +26,7 @@ HINTS: Dict[str, str] = {"vmas/discovery": DISCOVERY_HINT}
 def profile_of(name: str) -> TaskProfile:
     """The profile of task ``name``; a task without one stops here with the fix."""
     if name not in PROFILES:  # a plugin imported before this package registers now
-        from benchmarl_mates import register
-
-        register()
+        register_task_plugins()
     if name in PROFILES:
         return PROFILES[name]
     raise ValueError(
@@ -41,6 +41,24 @@ def profile_of(name: str) -> TaskProfile:
 
 #: the default config of each task with a profile, as its yaml (or its plugin) gives it
 DEFAULTS: Dict[str, Dict] = {}
+
+
+def register_task_plugins() -> None:
+    """A user's own tasks, from their packages' ``benchmarl_mates.tasks`` entry points
+    (``tasks/plugins.py``): each profile joins :data:`PROFILES`; a new task (not
+    ``extends``) joins BenchMARL's task registry and Hydra's config store, with its defaults
+    as its yaml. Run by the package's ``register()`` and by :func:`profile_of`."""
+    from benchmarl.environments import task_config_registry
+    from hydra.core.config_store import ConfigStore
+
+    for plugin in load_task_plugins(task_config_registry, shipped=SHIPPED_TASKS):
+        PROFILES[plugin.name] = plugin.profile
+        if plugin.extends:  # BenchMARL's task and yaml, with a profile
+            continue
+        task_config_registry[plugin.name] = plugin.task
+        DEFAULTS[plugin.name] = dict(plugin.defaults)
+        environment, task = plugin.name.split("/")
+        ConfigStore.instance().store(name=task, group=f"task/{environment}", node=dict(plugin.defaults))
 
 
 def task_defaults(name: str) -> Dict:
@@ -91,8 +109,6 @@ def check_algorithm_task(algorithm: str, name: str) -> None:
         why = f"{algorithm} does not act in {' or '.join(kinds)} actions, which are the ones {name} has"
     else:
         return
-    from benchmarl_mates.algorithms.variants import ENTRIES
-
-    running = [a for a in ENTRIES if a not in refused and fits(a)]
+    running = [a for a in DESCRIPTIONS if a not in refused and fits(a)]
     raise ValueError(f"algorithm={algorithm} on task={name}: {why}. On {name} MATES runs under "
                      f"algorithm={'|'.join(running)}.")
