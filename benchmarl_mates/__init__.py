@@ -11,16 +11,19 @@ def register() -> None:
     from benchmarl.environments import _task_class_registry, task_config_registry
     from benchmarl.models import model_config_registry
 
+    from benchmarl_mates.algorithms.classes import PREREQUISITE_STEP
     from benchmarl_mates.algorithms.variants import MATES_CONFIGS
     from benchmarl_mates.algorithms.pegmarl import PegMarlIppoConfig, PegMarlIsacConfig
     from benchmarl_mates.algorithms.r2bc import R2bcIppoConfig, R2bcIsacConfig
     from benchmarl_mates.methods import ALL_ALGORITHMS, METHODS, RunSchema, actor_node, critic_node, variant_node
     from benchmarl_mates.models import package_model_configs
     from benchmarl_mates.models.critic_mlp import CriticMlpConfig
+    from benchmarl_mates.prerequisites.step import prepare
     from benchmarl_mates.tasks.pogema.task import PogemaLifelongTaskConfig, PogemaTask
     from benchmarl_mates.tasks.registry import register_task_plugins
     from benchmarl_mates.tasks.vmas import DiscoveryLidarTaskConfig, MatesVmasTask
 
+    PREREQUISITE_STEP[:] = [prepare]  # run by every MATES config's get_algorithm (algorithms/classes.py)
     model_config_registry.update({c.registry_name: c for c in package_model_configs()})
     model_config_registry["critic_mlp"] = CriticMlpConfig
     task_config_registry.update(

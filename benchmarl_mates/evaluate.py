@@ -39,7 +39,7 @@ from tqdm import tqdm
 from benchmarl.experiment import Experiment
 
 from benchmarl_mates import arguments
-from benchmarl_mates.algorithms.common import PREREQUISITES_FILE
+from benchmarl_mates.prerequisites.step import PREREQUISITES_FILE
 from benchmarl_mates.prerequisites.run import algorithm_name
 from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint

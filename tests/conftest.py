@@ -118,3 +118,25 @@ def solo_run(tmp_path, task="vmas/navigation", algorithm="ippo", cache=None, sel
         seed=0,
         settings=RunSettings(cache_dir=None if cache is None else str(cache), select=select),
     )
+
+
+def assert_built_without_running_anything(experiment, monkeypatch):
+    """The experiment's algorithm class, built again from its config, trains, rolls out and
+    loads nothing (every prerequisite entry point made to fail shows it: the prerequisite
+    step ran in the config's get_algorithm, before it), and one built without the step says so."""
+    from benchmarl_mates.prerequisites import demonstrations, run, step
+
+    def refused(*args, **kwargs):
+        raise AssertionError("the constructor ran a prerequisite")
+
+    with monkeypatch.context() as patch:
+        for module, name in ((step, "solo_phase"), (step, "configured_run"), (step, "resolve_checkpoint"),
+                             (run.PrerequisiteRun, "checkpoint"), (demonstrations.Demonstrations, "load")):
+            patch.setattr(module, name, refused)
+        config, cls = experiment.algorithm_config, type(experiment.algorithm)
+        assert cls(**config.__dict__, experiment=experiment).prerequisites == experiment.prerequisites
+        prerequisites = experiment.prerequisites
+        del experiment.prerequisites
+        with pytest.raises(RuntimeError, match="built by its config's get_algorithm, which runs the prerequisite step"):
+            cls(**config.__dict__, experiment=experiment)
+        experiment.prerequisites = prerequisites

@@ -14,7 +14,7 @@ from benchmarl_mates.losses import CENTRALISED_CRITIC, DESCRIPTIONS, SOLO_CRITIC
 from benchmarl_mates.compose import experiment_from_overrides
 from benchmarl_mates.methods import METHODS, model_level_methods
 from benchmarl_mates.models.roles import ADAPTER, FROZEN, SoloBackedConfig, VALUE_HEAD
-from conftest import assert_roles_applied, solo_tensors
+from conftest import assert_built_without_running_anything, assert_roles_applied, solo_tensors
 
 #: every algorithm, each on its CI task
 NEW = {
@@ -60,13 +60,15 @@ GRID = [(a, m) for a in NEW for m in model_level_methods() if a in METHODS[m].al
 @pytest.mark.parametrize("algorithm,method", [
     pytest.param(a, m, marks=() if m == "mates" else pytest.mark.slow) for a, m in GRID
 ])
-def test_every_method_under_every_algorithm_trains_what_it_should(tmp_path, classic, algorithm, method, capsys):
-    facts = DESCRIPTIONS[algorithm]
+def test_every_method_under_every_algorithm_trains_what_it_should(tmp_path, classic, algorithm, method, capsys,
+                                                                  monkeypatch):
+    description = DESCRIPTIONS[algorithm]
     experiment = _build(tmp_path, algorithm, method)
     printed = capsys.readouterr().out
     assert isinstance(experiment.algorithm, MatesAlgorithm)
+    assert_built_without_running_anything(experiment, monkeypatch)
     loss = experiment.losses["agents"]
-    declared = assert_roles_applied(loss, benchmarl_own=facts.critic != SOLO_CRITIC)
+    declared = assert_roles_applied(loss, benchmarl_own=description.critic != SOLO_CRITIC)
     counts = experiment_parameter_counts(experiment)["agents"]
     assert f"trainable {counts.trainable:,} of {counts.total:,}" in printed
     policy_trains = any(p.requires_grad for p in _policy(loss, algorithm).values())
@@ -74,10 +76,10 @@ def test_every_method_under_every_algorithm_trains_what_it_should(tmp_path, clas
     # scratch while the policy trains (never anything of a solo network)
     own = {n: p for n, p in loss.named_parameters() if n not in declared and "log_alpha" not in n}
     assert all(p.requires_grad == policy_trains for p in own.values())
-    if facts.critic == CENTRALISED_CRITIC:
+    if description.critic == CENTRALISED_CRITIC:
         critic = loss.critic_network if algorithm == "mappo" else getattr(loss, "qvalue_network", None) or loss.value_network
         assert any(isinstance(m, Mlp) for m in critic.modules()) and not isinstance(experiment.critic_model_config, SoloBackedConfig)
-    assert sum(p.numel() for p in own.values()) == (classic(algorithm)[1] if facts.critic != SOLO_CRITIC else 0)
+    assert sum(p.numel() for p in own.values()) == (classic(algorithm)[1] if description.critic != SOLO_CRITIC else 0)
     if method == "mates":
         heads = {"ippo": 257, "iddpg": 257, "isac": 2 * 257}
         # the critic's adapters: IPPO's on the observation, IDDPG's one and ISAC's two on (o, a);
@@ -85,11 +87,11 @@ def test_every_method_under_every_algorithm_trains_what_it_should(tmp_path, clas
         critic_adapters = {"ippo": _adapter(D), "iddpg": _adapter(D + 2), "isac": 2 * _adapter(D + 2)}
         adapters = _adapter(D) + critic_adapters.get(algorithm, 0)
         assert counts.parts[ADAPTER] == adapters and counts.parts.get(VALUE_HEAD, 0) == heads.get(algorithm, 0)
-        assert counts.trainable == adapters + heads.get(algorithm, 0) + classic(algorithm)[1] * (facts.critic != SOLO_CRITIC) + (
+        assert counts.trainable == adapters + heads.get(algorithm, 0) + classic(algorithm)[1] * (description.critic != SOLO_CRITIC) + (
             1 if algorithm in ("isac", "masac") else 0)
     assert ("solo phase" in printed) == (method in {"mates", "mates_nh", "solo", "solo_visible", "finetune"})
     if "solo phase" in printed:
-        assert f"solo phase: {facts.solo} on the single-agent counterpart" in printed or "solo phase reused" in printed
+        assert f"solo phase: {description.solo} on the single-agent counterpart" in printed or "solo phase reused" in printed
 
     before = {n: p.detach().clone() for n, p in loss.named_parameters()}
     targets = {n: b.clone() for n, b in loss.named_buffers() if n.startswith("target_")}
@@ -103,7 +105,7 @@ def test_every_method_under_every_algorithm_trains_what_it_should(tmp_path, clas
     in_optimizers = {id(p) for o in experiment.optimizers["agents"].values() for g in o.param_groups for p in g["params"]}
     assert in_optimizers == {id(p) for p in params.values() if p.requires_grad}
     # the frozen solo policy is the solo checkpoint's, bit for bit, where training reads it
-    frozen = [(n, p) for n, p in _policy(loss, algorithm).items() if declared.get(f"{facts.policy.params}.{n}") == FROZEN]
+    frozen = [(n, p) for n, p in _policy(loss, algorithm).items() if declared.get(f"{description.policy.params}.{n}") == FROZEN]
     assert bool(frozen) == (method in {"mates", "mates_nh", "solo", "solo_visible", "frozen_random"})
     checkpoint = getattr(experiment.model_config, "checkpoint", None)
     if frozen and checkpoint is not None:
@@ -182,8 +184,8 @@ RATES = {"model.lr": 1.1e-4, "critic_model.lr": 2.2e-4, "algorithm.alpha_lr": 3.
 
 @pytest.mark.parametrize("algorithm", list(NEW))
 def test_each_learning_rate_setting_reaches_the_tensors_it_names(tmp_path, algorithm, capsys):
-    facts = DESCRIPTIONS[algorithm]
-    given = {k: v for k, v in RATES.items() if k == "model.lr" or (k == "critic_model.lr" and facts.critic_loss)
+    description = DESCRIPTIONS[algorithm]
+    given = {k: v for k, v in RATES.items() if k == "model.lr" or (k == "critic_model.lr" and description.critic_loss)
              or (k == "algorithm.alpha_lr" and algorithm in ("isac", "masac")) or (k == "algorithm.mixer_lr" and algorithm == "qmix")}
     experiment = _build(tmp_path, algorithm, "mates", *(f"{k}={v}" for k, v in given.items()))
     printed = capsys.readouterr().out
@@ -191,7 +193,7 @@ def test_each_learning_rate_setting_reaches_the_tensors_it_names(tmp_path, algor
     rate_of = {id(p): (g["lr"], g["setting"]) for o in optimizers.values() for g in o.param_groups for p in g["params"]}
     policy = {id(p) for p in _policy(loss, algorithm).values() if p.requires_grad}
     critic = {id(p) for name in ("critic_network_params", "qvalue_network_params", "value_network_params")
-              if facts.critic_loss and getattr(loss, name, None) is not None
+              if description.critic_loss and getattr(loss, name, None) is not None
               for p in getattr(loss, name).values(True, True) if p.requires_grad}
     expected = {**{i: "model.lr" for i in policy}, **{i: "critic_model.lr" for i in critic}}
     if algorithm in ("isac", "masac"):
@@ -250,3 +252,4 @@ def test_the_random_policy_acts_uniformly_under_a_deterministic_actor_and_a_q_va
         low, high = spec.space.low, spec.space.high
         assert torch.allclose(actions.mean((0, 1, 2)), (low + high) / 2, atol=0.1 * (high - low).max())
         assert torch.allclose(actions.var((0, 1, 2)), (high - low) ** 2 / 12, rtol=0.25)
+

@@ -66,7 +66,9 @@ def test_benchmarl_run_mates_ci(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "task,count", [("vmas/navigation", "8,189"), pytest.param("vmas/discovery_lidar", "13,220", marks=pytest.mark.slow)]
+    # both slow: ISAC trains in-process in the default suite (test_methods.py), and the smoke tier runs this command
+    "task,count", [pytest.param("vmas/navigation", "8,189", marks=pytest.mark.slow),
+                   pytest.param("vmas/discovery_lidar", "13,220", marks=pytest.mark.slow)]
 )
 def test_benchmarl_run_mates_isac_ci(tmp_path, task, count):
     run_dir = tmp_path / "run"

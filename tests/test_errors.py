@@ -782,7 +782,7 @@ def _copy_of_job(finished_solo_job, tmp_path):
     return _run_folder(tmp_path, "solo")
 
 
-def test_a_run_folder_is_held_by_one_job_at_a_time(tmp_path, finished_solo_job):
+def test_a_run_folder_is_held_by_one_job_at_a_time(tmp_path):
     import fcntl
 
     folder = _run_folder(tmp_path, "solo")
@@ -795,19 +795,15 @@ def test_a_run_folder_is_held_by_one_job_at_a_time(tmp_path, finished_solo_job):
     assert second.returncode == 1
     assert f"{folder} is being run by pid 12345 on elsewhere since today: this job stops" in second.stdout
     assert not (folder / "status.json").exists()  # it touched nothing
-    # a lock whose job died is no lock: the next job runs (on a finished run: it finds both steps done)
-    other = tmp_path / "other"
-    folder = _copy_of_job(finished_solo_job, other)
-    (folder / ".lock").write_text("pid 12345 on elsewhere since today")
-    after = _job(other, "model=solo", "reproduce.figure=fig3", "reproduce.team_sizes=[2]")
-    assert after.returncode == 0, after.stderr[-2000:]
-    assert "train done before, skipped" in after.stdout and "team_sizes done before, skipped" in after.stdout
+    # a lock whose job died is no lock: the finished job's lock file stays, and the next job
+    # on its folder runs (test_a_finished_evaluation_rerun_with_other_sizes_is_done_again_not_skipped)
 
 
 def test_a_finished_evaluation_rerun_with_other_sizes_is_done_again_not_skipped(tmp_path, finished_solo_job):
     import json
 
     folder = _copy_of_job(finished_solo_job, tmp_path)
+    assert "pid" in (folder / ".lock").read_text()  # the finished job's: a lock whose job died holds nothing
     again = _job(tmp_path, "model=solo", "reproduce.figure=fig3", "reproduce.team_sizes=[2,4]", "reproduce.episodes=3")
     assert again.returncode == 0, again.stderr[-2000:]
     assert "train done before, skipped" in again.stdout

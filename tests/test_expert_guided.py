@@ -13,6 +13,7 @@ from benchmarl_mates.accounting import experiment_parameter_counts
 from benchmarl_mates.algorithms.r2bc import EXPERT_KEY, INIT_KEY, RoundRobinPolicy
 from benchmarl_mates.checkpoints import CheckpointError
 from benchmarl_mates.compose import experiment_from_overrides
+from conftest import assert_built_without_running_anything
 from test_methods import _build, CELLS
 
 
@@ -27,9 +28,10 @@ NAVIGATION_FIRST = [pytest.param(*c, marks=() if c[1] == "vmas/navigation" else 
 
 
 @pytest.mark.parametrize("algorithm,task", NAVIGATION_FIRST)
-def test_pegmarl_cell(tmp_path, algorithm, task, capsys):
+def test_pegmarl_cell(tmp_path, algorithm, task, capsys, monkeypatch):
     experiment = _build(tmp_path, "pegmarl", algorithm, task)
     printed = capsys.readouterr().out
+    assert_built_without_running_anything(experiment, monkeypatch)
     assert "solo phase" in printed  # the demonstrations come from the solo expert MATES uses
     assert "PegMARL discriminators, shared by the agents: behaviour" in printed
     classic = experiment_from_overrides(
@@ -64,9 +66,10 @@ def test_pegmarl_shapes_the_native_per_agent_reward(tmp_path):
 
 
 @pytest.mark.parametrize("algorithm,task", NAVIGATION_FIRST)
-def test_r2bc_cell(tmp_path, algorithm, task, capsys):
+def test_r2bc_cell(tmp_path, algorithm, task, capsys, monkeypatch):
     experiment = _build(tmp_path, "r2bc", algorithm, task)
     printed = capsys.readouterr().out
+    assert_built_without_running_anything(experiment, monkeypatch)
     assert "R2BC expert (frozen)" in printed and "solo phase" not in printed
     loss = experiment.losses["agents"]
     assert list(experiment.optimizers["agents"]) == ["loss_bc"]  # no critic, no reward

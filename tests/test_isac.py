@@ -185,4 +185,6 @@ def test_the_solo_phase_has_no_critic_warmup(tmp_path):
     overrides[0] = "algorithm=isac"
     experiment = experiment_from_overrides([*overrides, "algorithm.critic_warmup_frames=600"])
     assert experiment.algorithm.critic_warmup_frames == 600
-    assert experiment.algorithm.plain_algorithm_config().critic_warmup_frames == 0
+    from benchmarl_mates.prerequisites.step import plain_algorithm_config
+
+    assert plain_algorithm_config(experiment, "isac").critic_warmup_frames == 0

@@ -13,7 +13,6 @@ import textwrap
 
 import pytest
 import torch
-from torch import nn
 
 from benchmarl_mates.compose import experiment_from_overrides
 from benchmarl_mates.models.roles import role_models

@@ -2,14 +2,34 @@
 ``Algorithm`` subclass with behaviours before it in the bases, and a BenchMARL
 ``AlgorithmConfig`` subclass with their config fields (and any settings nodes) that
 selects it. Both are module attributes of the caller's module, so that configs pickle.
+
+The config's ``get_algorithm`` (BenchMARL's one call that sees the built task and every
+config before any model) runs the prerequisite step first, then builds the algorithm,
+whose constructor runs nothing. The step is a layer above (``prerequisites/step.py``): it
+joins :data:`PREREQUISITE_STEP` when the package registers, as models and tasks join
+BenchMARL's registries.
 """
 from __future__ import annotations
 
 import dataclasses
 from dataclasses import field
-from typing import Any, Dict, Optional, Sequence, Tuple
+from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
+
+from benchmarl.algorithms.common import AlgorithmConfig
 
 from benchmarl_mates.losses import LossDescription
+
+#: the prerequisite step, ``step(config, experiment)``: set by the package's ``register()``
+PREREQUISITE_STEP: List[Callable[[Any, Any], None]] = []
+
+
+def _get_algorithm(self, experiment):
+    """The prerequisite step, then BenchMARL's ``get_algorithm``."""
+    if not PREREQUISITE_STEP:
+        raise RuntimeError(f"{type(self).__name__}: no prerequisite step is registered; import benchmarl_mates "
+                           "(its register() adds it) before building an experiment.")
+    PREREQUISITE_STEP[0](self, experiment)
+    return AlgorithmConfig.get_algorithm(self, experiment)
 
 
 def settings_node(name: str) -> Tuple[str, type, Any]:
@@ -29,18 +49,21 @@ def algorithm_classes(
 ) -> Tuple[type, type]:
     """``(<title>, <title>Config)``: the algorithm class on ``bases`` (behaviours first),
     with ``description`` (if given), and its config on ``config_base``, with the
-    ``config_fields`` of every base that declares them, then the settings ``nodes``."""
+    ``config_fields`` of every base that declares them (``(name, type, default, rule,
+    optional)``: the step checks each by ``option_checks.check_option``), then the settings
+    ``nodes``."""
     namespace = {"__module__": module, "__doc__": doc}
     if description is not None:
         namespace["description"] = description
     algorithm = type(title, tuple(bases), namespace)
     own = [b for b in bases if "config_fields" in vars(b)]
-    fields = [*((f, t, field(default=d)) for b in own for f, t, d in vars(b)["config_fields"]),
+    fields = [*((f, t, field(default=d)) for b in own for f, t, d, *_ in vars(b)["config_fields"]),
               *(settings_node(n) for n in nodes)]
     config = dataclasses.make_dataclass(
         f"{title}Config", fields, bases=(config_base,),
         namespace={
             "associated_class": staticmethod(lambda: algorithm),
+            "get_algorithm": _get_algorithm,
             "__doc__": f"{config_base.__name__}{''.join(f', the ``{n}`` settings' for n in nodes)}; selects "
                        f":class:`{title}`.",
         },

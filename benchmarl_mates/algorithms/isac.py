@@ -5,9 +5,10 @@ unchanged, with TorchRL's SAC trap handled.
 re-sampling its parameters and marks them all trainable; the weights training reads live in
 ``loss.qvalue_network_params`` (and the target copy), with a leading Q-slot dim. The solo
 Q-network ``i`` goes into slot ``i``, with a fresh adapter per slot, by the fill every MATES
-algorithm runs on its built loss (``algorithms/solo_weights.py``); here: the module is
-built from solo Q-network 0, the solo checkpoint must hold as many Q-networks as there are
-slots, and Q-networks with nothing to train keep target == online (no target updater).
+algorithm runs on its built loss (``algorithms/solo_weights.py``; the prerequisite step
+builds the module from solo Q-network 0 and checks that the solo checkpoint holds as many
+Q-networks as there are slots); here: Q-networks with nothing to train keep target ==
+online (no target updater).
 
 Only trainable tensors reach the optimizers. SAC's entropy temperature trains in every
 variant, except where the actor has nothing to train (Solo, random policy: ``common.py``).
@@ -16,23 +17,16 @@ The critic warm-up (``algorithm.critic_warmup_frames``) is ``algorithms/warmup.p
 """
 from __future__ import annotations
 
-from typing import Dict, Tuple
+from typing import Tuple
 
 from tensordict.nn import TensorDictModule
 from torchrl.objectives import LossModule
 
-from benchmarl_mates.models.roles import SoloBackedConfig
 
 
 class SoloQSlots:
     """Behaviour of MATES' ISAC: SAC's Q-slots hold the solo Q-networks, each behind its own
     adapter."""
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        critic = self.critic_model_config
-        if isinstance(critic, SoloBackedConfig) and critic.q_slot is None:
-            critic.q_slot = 0  # the module is built from solo Q-network 0; every slot is filled
 
     def _get_loss(
         self, group: str, policy_for_loss: TensorDictModule, continuous: bool
@@ -41,6 +35,3 @@ class SoloQSlots:
         # Q-networks with nothing to train keep target == online: no target updater
         trains_q = any(p.requires_grad for p in getattr(loss, self.description.critic_network.params).values(True, True))
         return loss, use_target and trains_q
-
-    def solo_checks(self) -> Dict:
-        return {**super().solo_checks(), "q_networks": self.num_qvalue_nets}

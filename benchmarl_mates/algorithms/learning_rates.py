@@ -21,7 +21,6 @@ from typing import Dict, Iterable, List, Optional
 
 import torch
 
-from benchmarl_mates.option_checks import check_option
 
 #: the setting of a loss BenchMARL optimises that no other setting names
 EXPERIMENT_LR = "experiment.lr"
@@ -53,10 +52,9 @@ def describe(group: str, optimizers: Dict[str, List[Dict]]) -> str:
 class TemperatureRate:
     """Behaviour of MATES' SAC algorithms: SAC's temperature at ``algorithm.alpha_lr``."""
 
-    config_fields = (("alpha_lr", Optional[float], None),)
+    config_fields = (("alpha_lr", Optional[float], None, "positive", True),)
 
     def __init__(self, alpha_lr: Optional[float], **kwargs):
-        check_option("algorithm.alpha_lr", alpha_lr, "positive", optional=True)
         super().__init__(**kwargs)
         self.alpha_lr = alpha_lr
 
@@ -69,10 +67,9 @@ class MixerRate:
     """Behaviour of MATES' QMIX: the mixer, which BenchMARL trains with the policy's loss,
     in a param group of its own at ``algorithm.mixer_lr``."""
 
-    config_fields = (("mixer_lr", Optional[float], None),)
+    config_fields = (("mixer_lr", Optional[float], None, "positive", True),)
 
     def __init__(self, mixer_lr: Optional[float], **kwargs):
-        check_option("algorithm.mixer_lr", mixer_lr, "positive", optional=True)
         super().__init__(**kwargs)
         self.mixer_lr = mixer_lr
 

@@ -66,7 +66,6 @@ from torchrl.modules import MLP
 from benchmarl_mates.algorithms.classes import algorithm_classes
 from benchmarl_mates.algorithms.variants import MatesIppo, MatesIppoConfig, MatesIsac, MatesIsacConfig
 from benchmarl_mates.option_checks import check_options, settings_from
-from benchmarl_mates.prerequisites.demonstrations import Demonstrations
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import profile_of
 
@@ -137,10 +136,10 @@ class PegMarl:
     """Mixin before a MATES algorithm (``class PegMarlIppo(PegMarl, MatesIppo)``)."""
 
     def __init__(self, pegmarl: Dict[str, Any], **kwargs):
-        self.settings = settings_from("pegmarl", PegMarlSettings, pegmarl)  # before the solo phase
+        self.settings = settings_from("pegmarl", PegMarlSettings, pegmarl)
         super().__init__(**kwargs)
         (group,) = self.group_map
-        self.demonstrations = self._demonstrations().load()
+        self.demonstrations = self.experiment.demonstrations  # the prerequisite step's
         continuous = self.experiment.continuous_actions
         self.observed = self._observed_features(group)
         observation = int(self.observed.sum())
@@ -163,15 +162,6 @@ class PegMarl:
             f"behaviour {sizes['behaviour']:,}, transition {sizes['transition']:,} "
             f"({len(self.demonstrations['observation']):,} expert transitions)",
             flush=True,
-        )
-
-    def _demonstrations(self) -> Demonstrations:
-        task = task_name(self.experiment.task)
-        return Demonstrations(
-            solo=self._solo_phase(task),
-            checkpoint=self.solo_checkpoint(task),
-            transitions=self.settings.demonstrations,
-            deterministic=self.settings.deterministic_demonstrations,
         )
 
     def _observed_features(self, group: str) -> torch.Tensor:

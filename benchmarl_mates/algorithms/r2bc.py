@@ -52,8 +52,6 @@ from benchmarl_mates.checkpoints import copy_tensors, network_state
 from benchmarl_mates.models.roles import apply_roles, FROZEN
 from benchmarl_mates.models.solo_network import model_config_from_dict
 from benchmarl_mates.option_checks import check_options, settings_from
-from benchmarl_mates.prerequisites.run import algorithm_name, PrerequisiteRun, spec_shapes
-from benchmarl_mates.prerequisites.settings import configured_run, resolve_checkpoint, RunSettings
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import profile_of
 
@@ -147,41 +145,12 @@ class R2bc:
     """Mixin before a MATES algorithm (``class R2bcIppo(R2bc, MatesIppo)``)."""
 
     def __init__(self, expert: Dict[str, Any], r2bc: Dict[str, Any], **kwargs):
-        self.r2bc_settings = settings_from("r2bc", R2bcSettings, r2bc)  # before any training
-        self.expert_settings = settings_from("expert", RunSettings, expert)
+        self.r2bc_settings = settings_from("r2bc", R2bcSettings, r2bc)
+        del expert  # the settings node the prerequisite step read
         super().__init__(**kwargs)
-        if not self.experiment_config.evaluation_deterministic_actions:
-            raise ValueError(
-                "R2BC evaluates the learner alone through deterministic actions: set "
-                "experiment.evaluation_deterministic_actions=true."
-            )
-        self.expert_checkpoint = self._expert_checkpoint()
-        self.record_prerequisite("expert", self.expert_checkpoint)
+        self.expert_checkpoint = self.prerequisites["expert"]  # the prerequisite step's
         self.expert_policies: Dict[str, TensorDictModule] = {}
         self.expert_counts: Dict[str, torch.Tensor] = {}
-
-    def _expert_run(self, task: str) -> PrerequisiteRun:
-        network = profile_of(task).solo_network()
-        return configured_run(
-            "expert",
-            self.expert_settings,
-            task_name=task,
-            task_config=dict(self.experiment.task.config),
-            algorithm_config=self.plain_algorithm_config(algorithm_name(self.experiment.algorithm_config)),
-            actor=network,
-            critic=network,
-            experiment_config=self.experiment.config,
-            seed=self.experiment.seed,
-        )
-
-    def _expert_checkpoint(self) -> str:
-        task = task_name(self.experiment.task)
-        (group,) = self.group_map
-        return resolve_checkpoint(
-            "expert", self.expert_settings, self._expert_run(task), groups=[group],
-            observation=spec_shapes(self.observation_spec), action=spec_shapes(self.action_spec),
-            agents=len(self.group_map[group]), team_key=profile_of(task).team_key,
-        )
 
     def expert_policy(self, group: str) -> TensorDictModule:
         """The frozen expert actor of ``group`` (built once, from the expert checkpoint)."""

@@ -13,16 +13,14 @@ from __future__ import annotations
 
 from tensordict import TensorDictBase
 
-from benchmarl_mates.option_checks import check_option
 
 
 class CriticWarmup:
     """Behaviour: ``critic_warmup_frames`` (a field of the algorithm's config, default 0)."""
 
-    config_fields = (("critic_warmup_frames", int, 0),)
+    config_fields = (("critic_warmup_frames", int, 0, "frames", False),)
 
     def __init__(self, critic_warmup_frames: int, **kwargs):
-        check_option("algorithm.critic_warmup_frames", critic_warmup_frames, "frames")  # before the solo phase
         super().__init__(**kwargs)
         self.critic_warmup_frames = critic_warmup_frames
 

@@ -1,0 +1,350 @@
+"""The prerequisite step: what a MATES run needs before its algorithm is built, run once per
+experiment by the algorithm config's ``get_algorithm`` (``algorithms/classes.py``), which is
+BenchMARL's one call that sees the built task and every config before any model.
+
+In order, before anything trains: the options (experiment, algorithm, the behaviours'
+fields, the settings nodes), a restored run's checkpoint, the algorithm against the task.
+Then every model config that holds the solo network
+(:class:`~benchmarl_mates.models.roles.SoloBackedConfig`) gets the task's solo network as
+``backbone`` if it has none (``solo.policy``/``solo.critic``: the user's own module), the
+solo view if it masks N_i, and the solo checkpoint if it loads one and has none:
+``solo.checkpoint`` if given, else the solo phase's (trained now or reused from the cache),
+checked against this run. The random state is restored afterwards, so the models are
+initialised the same whether the solo phase trained or came from the cache. The
+expert-guided baselines' own inputs follow (PegMARL's demonstrations, as
+``experiment.demonstrations``; R2BC's expert). The checkpoints the run built on are written
+to ``<experiment folder>/prerequisites.json`` and kept as ``experiment.prerequisites``; the
+task's metric callbacks are attached.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Tuple
+
+from benchmarl.algorithms import algorithm_config_registry
+from benchmarl.models import MlpConfig
+
+from benchmarl_mates.algorithms.common import MATES_CONFIGS, MatesAlgorithm
+from benchmarl_mates.algorithms.pegmarl import PegMarl, PegMarlSettings
+from benchmarl_mates.algorithms.r2bc import R2bc, R2bcSettings
+from benchmarl_mates.atomic_write import write_text_atomically
+from benchmarl_mates.losses import CENTRALISED_CRITIC, DESCRIPTIONS, NO_CRITIC
+from benchmarl_mates.models.external_network import EXTERNAL
+from benchmarl_mates.models.roles import SoloBackedConfig
+from benchmarl_mates.option_checks import check_algorithm, check_experiment, check_option, settings_from, trained_frames
+from benchmarl_mates.prerequisites.demonstrations import Demonstrations
+from benchmarl_mates.prerequisites.run import algorithm_fields, algorithm_name, PrerequisiteRun, spec_shapes
+from benchmarl_mates.prerequisites.settings import configured_run, preserved_random_state, resolve_checkpoint, RunSettings
+from benchmarl_mates.prerequisites.solo import solo_phase
+from benchmarl_mates.tasks.counterpart import check_counterpart
+from benchmarl_mates.tasks.neighbours import check_mask_in_counterpart, neighbour_mask
+from benchmarl_mates.tasks.profile import task_name
+from benchmarl_mates.tasks.registry import check_algorithm_task, PROFILES, profile_of, SHIPPED_TASKS
+from benchmarl_mates.tasks.solo_view import read_solo_view
+
+
+#: in each experiment folder: the prerequisite checkpoints (solo, expert) the run used
+PREREQUISITES_FILE = "prerequisites.json"
+
+
+def check_restored_run(experiment) -> None:
+    """Refuses ``experiment.restore_file`` unless it is a checkpoint of a run of this
+    algorithm, task and model, before any prerequisite trains: BenchMARL loads it only at the
+    end of the set-up, and names a restored run's folder ``<algorithm>_<task>_<model>__<id>``
+    (``Experiment._setup_name``; its ``reload_from_file`` relies on the same layout)."""
+    restore = experiment.config.restore_file
+    if restore is None:
+        return
+    path = Path(restore).expanduser()
+    if not path.is_file():
+        raise FileNotFoundError(
+            f"experiment.restore_file={restore}: no such file. Point it at a checkpoints/checkpoint_<frames>.pt "
+            "of a run of this algorithm, task and model, or leave it unset to start a new run.")
+    ours = f"{experiment.algorithm_name}_{experiment.task_name}_{experiment.model_name}"
+    folder = path.resolve().parent.parent.name
+    theirs = folder.split("__")[0] if "__" in folder else None
+    if theirs is None:
+        print(f"[benchmarl-mates] experiment.restore_file={restore}: its folder '{folder}' is not named as "
+              "BenchMARL names runs, so which algorithm, task and model it ran cannot be checked before loading",
+              flush=True)
+    elif theirs != ours:
+        raise ValueError(
+            f"experiment.restore_file={restore} is a checkpoint of a '{theirs}' run (algorithm_task_model), "
+            f"this run is '{ours}': its weights do not fit this run's networks. Restore it with the algorithm and "
+            "model it was trained with (model=layers/mlp for Classic MARL), or leave experiment.restore_file unset.")
+
+
+def plain_algorithm_config(experiment, algorithm: str):
+    """This run's BenchMARL algorithm fields as the MATES config of ``algorithm``, the fields
+    that algorithm lacks at its yaml's values and the MATES-only ones at their defaults (e.g.
+    no critic warm-up): what the prerequisite runs train with."""
+    base = algorithm_config_registry[algorithm]
+    fields = algorithm_fields(experiment.algorithm_config)
+    values = {f.name: fields[f.name] if f.name in fields else getattr(base.get_from_yaml(), f.name)
+              for f in dataclasses.fields(base)}
+    return MATES_CONFIGS[algorithm](**values, solo={})
+
+
+class PrerequisiteStep:
+    """The step of a MATES algorithm config (see the module docstring); ``run()`` does it."""
+
+    def __init__(self, config, experiment):
+        self.config, self.experiment = config, experiment
+        self.algorithm = config.associated_class()
+        self.description = self.algorithm.description
+        self.prerequisites: Dict[str, str] = {}
+
+    def run(self) -> None:
+        self.check_options()
+        name = task_name(self.experiment.task)
+        check_algorithm_task(algorithm_name(self.config), name)
+        if self.description.critic == NO_CRITIC and getattr(self.experiment.model_config, "train_head", False):
+            print(f"[benchmarl-mates] model.train_head=true under {algorithm_name(self.config)}: "
+                  "the policy is the Q-network, so its last layer, the single-agent policy's own, trains: partial "
+                  "fine-tuning of the solo policy, not MATES (whose solo policy stays frozen)", flush=True)
+        self.prepare_models(name)
+        self.prepare_own(name)
+        self.experiment.prerequisites = dict(self.prerequisites)
+        if name in PROFILES:
+            self.attach_callbacks(profile_of(name).callbacks())
+
+    def check_options(self) -> None:
+        experiment = self.experiment
+        check_experiment(experiment.config)
+        check_algorithm(self.config)
+        for base in self.algorithm.__mro__:  # the behaviours' own fields
+            for field_name, _, _, rule, optional in vars(base).get("config_fields", ()):
+                check_option(f"algorithm.{field_name}", getattr(self.config, field_name), rule, optional=optional)
+        for prefix, config in (("model", experiment.model_config), ("critic_model", experiment.critic_model_config)):
+            if hasattr(config, "num_cells"):  # BenchMARL's MLP as a centralised critic
+                check_option(f"{prefix}.num_cells", config.num_cells, "widths", example="[256, 256]")
+        check_restored_run(experiment)
+        self.solo = settings_from("solo", RunSettings, self.config.solo)
+        trained_frames(experiment.config, self.config.on_policy())
+
+    def prepare_own(self, task: str) -> None:
+        """What a baseline needs beyond the solo network (none here)."""
+
+    def solo_backed(self) -> List[SoloBackedConfig]:
+        configs = (self.experiment.model_config, self.experiment.critic_model_config)
+        return [c for c in configs if isinstance(c, SoloBackedConfig)]
+
+    def use_external_networks(self) -> None:
+        """``solo.policy`` (and ``solo.critic``): the solo networks are the user's own modules
+        (``models/external_network.py``); without ``solo.critic`` a solo-backed critic is
+        BenchMARL's MLP, trained from scratch, said at set-up."""
+        actor, critic = self.experiment.model_config, self.experiment.critic_model_config
+        if not isinstance(actor, SoloBackedConfig):
+            raise ValueError(f"solo.policy={self.solo.policy}: the policy of this method ({type(actor).__name__}) "
+                             "holds no solo network to take it; use a method that does (model=mates, mates_nh, solo, "
+                             "solo_visible, finetune).")
+        actor.backbone = {"name": EXTERNAL, "source": self.solo.policy, "setting": "solo.policy"}
+        if isinstance(critic, SoloBackedConfig):
+            if self.solo.critic:
+                critic.backbone = {"name": EXTERNAL, "source": self.solo.critic, "setting": "solo.critic"}
+                return
+            self.experiment.critic_model_config = MlpConfig.get_from_yaml()
+            print(f"[benchmarl-mates] solo.policy={self.solo.policy} came without a critic (solo.critic unset): the "
+                  "critic is BenchMARL's MLP (layers/mlp), trained from scratch", flush=True)
+        elif self.solo.critic:
+            which = ("centralised, BenchMARL's own from scratch" if self.description.critic == CENTRALISED_CRITIC
+                     else "none: the policy is the Q-network")
+            raise ValueError(f"solo.critic={self.solo.critic}: under this algorithm the critic is {which}, so no "
+                             "solo critic is read; drop solo.critic.")
+
+    def prepare_models(self, task: str) -> None:
+        if self.solo.policy:
+            self.use_external_networks()
+        backed = self.solo_backed()
+        critic = self.experiment.critic_model_config
+        slots = self.description.critic_network.slots if self.description.critic_network else None
+        if slots is not None and isinstance(critic, SoloBackedConfig) and critic.q_slot is None:
+            critic.q_slot = 0  # the module is built from solo Q-network 0; the loss's fill writes every slot
+        for config in backed:
+            if config.backbone is None:
+                config.backbone = profile_of(task).solo_network()
+        viewing = [c for c in backed if c.needs_solo_view() and c.solo_view is None]
+        loading = [c for c in backed if c.needs_solo_checkpoint()]
+        if (loading or viewing) and task in PROFILES:  # the solo phase and the solo view read it
+            experiment = self.experiment
+            check_counterpart(experiment.task, experiment.group_map, experiment.observation_spec,
+                              experiment.action_spec, experiment.continuous_actions)
+            self.check_neighbours(task)
+            print(f"[benchmarl-mates] {task}'s single-agent counterpart: one agent, the team's observation and "
+                  "actions, N_i where the profile says (checked)", flush=True)
+        if viewing:
+            view = self.solo_view(task)
+            for config in viewing:
+                config.solo_view = view
+        if loading:
+            narrower = all(c.widens_solo_inputs() for c in loading)
+            # a checkpoint set on a model config (model.checkpoint=...) is checked like solo.checkpoint
+            for config in loading:
+                if config.checkpoint is not None:
+                    setting = ("model.checkpoint" if config is self.experiment.model_config
+                               else "critic_model.checkpoint")
+                    self.solo_checkpoint(task, narrower, given=config.checkpoint, given_as=setting)
+            unset = [c for c in loading if c.checkpoint is None]
+            if unset:
+                checkpoint = self.solo_checkpoint(task, narrower)
+                for config in unset:
+                    config.checkpoint = checkpoint
+                self.record_prerequisite("solo", checkpoint)
+
+    def check_neighbours(self, task: str) -> None:
+        """The profile's N_i mask of each group's observation: a bool tensor of its shape,
+        neither empty nor everything (``tasks/neighbours.py``; the solo view checks more)."""
+        profile, experiment = profile_of(task), self.experiment
+        if profile.neighbours is None:
+            return
+        for group in experiment.group_map:
+            if (group, "observation") in experiment.observation_spec.keys(True, True):
+                shape = experiment.observation_spec[group, "observation"].shape[1:]
+                where = f"{task} ({group}/observation)"
+                mask = neighbour_mask(profile, experiment.task.config, shape, where)
+                if task not in SHIPPED_TASKS:  # a plugin's mask, over whole counterpart episodes (the shipped are tested)
+                    check_mask_in_counterpart(experiment.task, group, shape, mask, where, experiment.continuous_actions)
+
+    def solo_view(self, task: str) -> Dict:
+        """Where N_i is in the observation and what the task's single-agent counterpart
+        shows there (``tasks/solo_view.py``), read once from the counterpart."""
+        experiment = self.experiment
+        (group,) = experiment.group_map
+        key = "observation"
+        shape = experiment.observation_spec[group, key].shape[1:]
+        with preserved_random_state():
+            view = read_solo_view(experiment.task, group, key, shape, experiment.continuous_actions)
+        return {"key": key, **view}
+
+    def record_prerequisite(self, kind: str, checkpoint: str) -> None:
+        """Writes ``{kind: checkpoint}`` (all so far) to ``<experiment folder>/prerequisites.json``
+        (atomically): what ``benchmarl_mates.evaluate`` passes back as ``<kind>.checkpoint``."""
+        self.prerequisites[kind] = str(Path(checkpoint).expanduser().resolve())
+        path = Path(self.experiment.folder_name) / PREREQUISITES_FILE
+        write_text_atomically(path, json.dumps(self.prerequisites, indent=1))
+
+    def solo_checkpoint(self, task: str, narrower_observation: bool = False, given: Optional[str] = None,
+                        given_as: Optional[str] = None) -> str:
+        """``given`` (by the setting ``given_as``), else ``solo.checkpoint`` if set, else the
+        solo phase's (trained now or reused), checked against this run
+        (``prerequisites.settings.resolve_checkpoint``)."""
+        settings = self.solo if given is None else dataclasses.replace(self.solo, checkpoint=given)
+        phase = self.solo_phase(task) if not settings.checkpoint or task in PROFILES else None
+        experiment = self.experiment
+        return resolve_checkpoint(
+            "solo",
+            settings,
+            phase,
+            given_as=given_as,
+            groups=list(experiment.group_map),
+            observation=spec_shapes(experiment.observation_spec),
+            action=spec_shapes(experiment.action_spec),
+            narrower_observation=narrower_observation,
+            **self.solo_checks(),
+        )
+
+    def solo_checks(self) -> Dict[str, Any]:
+        """What this algorithm's solo checkpoint must hold beyond its record and shapes
+        (arguments of ``check_prerequisite_checkpoint``): the loss family of its solo
+        algorithm, read from the checkpoint's own contents; as many stacked Q-networks as the
+        loss has slots (ISAC)."""
+        checks: Dict[str, Any] = {"family": DESCRIPTIONS[self.description.solo].family}
+        critic = self.description.critic_network
+        if self.description.critic != CENTRALISED_CRITIC and critic is not None and critic.slots is not None:
+            checks["q_networks"] = getattr(self.config, critic.slots)
+        return checks
+
+    def solo_networks(self, task: str) -> Tuple[Dict, Dict]:
+        """The solo actor's and critic's model config dicts: the models' backbones, or the
+        task's solo network for a model that holds none."""
+        def network(config) -> Dict:
+            if isinstance(config, SoloBackedConfig):
+                return config.backbone
+            return profile_of(task).solo_network()
+
+        return network(self.experiment.model_config), network(self.experiment.critic_model_config)
+
+    def solo_phase(self, task: str) -> PrerequisiteRun:
+        experiment = self.experiment
+        actor, critic = self.solo_networks(task)
+        return solo_phase(
+            task_name=task,
+            task_config=experiment.task.config,
+            algorithm_config=plain_algorithm_config(experiment, self.description.solo),
+            actor=actor,
+            critic=critic,
+            experiment_config=experiment.config,
+            seed=experiment.seed,
+            settings=self.solo,
+        )
+
+    def attach_callbacks(self, callbacks) -> None:
+        present = {type(c) for c in self.experiment.callbacks}
+        for callback in callbacks:
+            if type(callback) not in present:
+                callback.experiment = self.experiment
+                self.experiment.callbacks = [*self.experiment.callbacks, callback]
+
+
+class PegMarlStep(PrerequisiteStep):
+    """PegMARL's step: its settings first, then the solo policy's demonstrations (saved
+    beside the solo phase's cache entry, ``prerequisites/demonstrations.py``)."""
+
+    def check_options(self) -> None:
+        self.settings = settings_from("pegmarl", PegMarlSettings, self.config.pegmarl)  # before the solo phase
+        super().check_options()
+
+    def prepare_own(self, task: str) -> None:
+        self.experiment.demonstrations = Demonstrations(
+            solo=self.solo_phase(task),
+            checkpoint=self.solo_checkpoint(task),
+            transitions=self.settings.demonstrations,
+            deterministic=self.settings.deterministic_demonstrations,
+        ).load()
+
+
+class R2bcStep(PrerequisiteStep):
+    """R2BC's step: its settings first, then its expert, Classic MARL of this run's
+    algorithm on the team's task (trained now or reused; ``expert.*``)."""
+
+    def check_options(self) -> None:
+        self.r2bc_settings = settings_from("r2bc", R2bcSettings, self.config.r2bc)  # before any training
+        self.expert_settings = settings_from("expert", RunSettings, self.config.expert)
+        super().check_options()
+        if not self.experiment.config.evaluation_deterministic_actions:
+            raise ValueError(
+                "R2BC evaluates the learner alone through deterministic actions: set "
+                "experiment.evaluation_deterministic_actions=true."
+            )
+
+    def prepare_own(self, task: str) -> None:
+        experiment = self.experiment
+        network = profile_of(task).solo_network()
+        run = configured_run(
+            "expert",
+            self.expert_settings,
+            task_name=task,
+            task_config=dict(experiment.task.config),
+            algorithm_config=plain_algorithm_config(experiment, algorithm_name(self.config)),
+            actor=network,
+            critic=network,
+            experiment_config=experiment.config,
+            seed=experiment.seed,
+        )
+        (group,) = experiment.group_map
+        checkpoint = resolve_checkpoint(
+            "expert", self.expert_settings, run, groups=[group],
+            observation=spec_shapes(experiment.observation_spec), action=spec_shapes(experiment.action_spec),
+            agents=len(experiment.group_map[group]), team_key=profile_of(task).team_key,
+        )
+        self.record_prerequisite("expert", checkpoint)
+
+
+def prepare(config, experiment) -> None:
+    """Runs the prerequisite step of ``config``'s algorithm for ``experiment``."""
+    algorithm = config.associated_class()
+    step = next(s for base, s in ((R2bc, R2bcStep), (PegMarl, PegMarlStep), (MatesAlgorithm, PrerequisiteStep))
+                if issubclass(algorithm, base))
+    step(config, experiment).run()
