@@ -919,11 +919,11 @@ def test_the_same_mask_checks_stop_a_run_before_it_trains(tmp_path, monkeypatch)
 def test_a_plugins_mask_one_position_off_stops_a_mates_run_before_it_trains(tmp_path, monkeypatch, capsys):
     # a plugin's task (here Navigation, taken as not shipped) gets the whole-episode check
     # before every run, not only under the Solo baseline; the shipped tasks' masks are tested here
-    from benchmarl_mates.algorithms import common
+    from benchmarl_mates.prerequisites import step
     from benchmarl_mates.tasks import vmas
 
     monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(tmp_path / "cache"))
-    monkeypatch.setattr(common, "SHIPPED_TASKS", frozenset())
+    monkeypatch.setattr(step, "SHIPPED_TASKS", frozenset())
     monkeypatch.setattr(vmas, "_trailing", lambda shape, start: torch.arange(shape[-1]) >= start - 1)
     with pytest.raises(ValueError, match=r"counterpart's N_i is not constant over 100-step episodes"):
         experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation"))
