@@ -1026,3 +1026,29 @@ def test_a_plugin_module_importing_this_package_first_is_loaded_by_the_next_regi
     assert _load(monkeypatch, _declared(defaults={})) == []
     module.__spec__._initializing = False
     assert [t.name for t in _load(monkeypatch, _declared(defaults={}))] == ["vmas/dispersion"]
+
+
+@pytest.mark.parametrize("arguments, message", [
+    (["--worker", "2", "--workers", "2"], "--worker 2: must be a whole number in [0, --workers) = [0, 2)"),
+    (["--worker", "-1"], "--worker -1: must be a whole number in [0, --workers) = [0, 1)"),
+    (["--workers", "0"], "--workers 0: must be a whole number >= 1"),
+    (["--workers"], "--workers needs a value (see --help)"),
+    (["--cells", "nope"], "--cells: unknown cell 'nope'"),
+    (["--frobnicate"], "unknown option '--frobnicate' (see --help)"),
+])
+def test_the_lane_refuses_bad_arguments_before_it_runs_anything(tmp_path, arguments, message):
+    import subprocess
+    from pathlib import Path
+
+    # a venv that would fail loudly if anything ran: the refusal comes first
+    venv = tmp_path / "venv"
+    (venv / "bin").mkdir(parents=True)
+    (venv / "bin" / "python").write_text("#!/bin/sh\necho ran >> \"$(dirname \"$0\")/ran\"; exit 1\n")
+    (venv / "bin" / "python").chmod(0o755)
+    (venv / "package_commit").write_text("abc123\n")
+    script = Path(__file__).parents[1] / "reproduce" / "lane.sh"
+    done = subprocess.run(["bash", str(script), "--venv", str(venv), "--out", str(tmp_path / "out"),
+                           "--repo", str(tmp_path / "repo"), *arguments],
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2 and message in done.stderr, (done.returncode, done.stderr)
+    assert not (venv / "bin" / "ran").exists() and not (tmp_path / "out").exists()
