@@ -1052,3 +1052,22 @@ def test_the_lane_refuses_bad_arguments_before_it_runs_anything(tmp_path, argume
                           capture_output=True, text=True, timeout=60)
     assert done.returncode == 2 and message in done.stderr, (done.returncode, done.stderr)
     assert not (venv / "bin" / "ran").exists() and not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("record, message", [
+    ({"state": "done", "train_done": "no"}, "'train_done' is 'no', not bool"),
+    ({"state": "done", "train_done": True}, "it records train done but holds no experiment, trained"),
+    ({"state": "done", "train_attempts": True}, "'train_attempts' is True, not int"),
+    ({"state": "done", "trained_on": "x"}, "'trained_on' is no field of a run's record"),
+    (["done"], "a list, not a record"),
+])
+def test_a_run_record_is_read_against_its_schema_not_trusted(tmp_path, record, message):
+    import json
+
+    import re
+
+    from benchmarl_mates.reproduce.job import read_status, StatusError
+
+    (tmp_path / "status.json").write_text(json.dumps(record))
+    with pytest.raises(StatusError, match=re.escape(message) + ".*Restore it, or delete it"):
+        read_status(tmp_path)

@@ -175,9 +175,10 @@ def test_the_lane_reads_a_runs_solo_record_and_its_finished_state(tmp_path):
     assert solo_run_record(experiment)["frames"] == 600
     run = tmp_path / "run"
     run.mkdir()
-    (run / "status.json").write_text(json.dumps({"train_done": True}))
+    trained = {"trained": True, "experiment": str(run / "experiment")}
+    (run / "status.json").write_text(json.dumps({"train_done": True, **trained}))
     assert not finished(run)
-    (run / "status.json").write_text(json.dumps({"train_done": True, "team_sizes_done": True}))
+    (run / "status.json").write_text(json.dumps({"train_done": True, "team_sizes_done": True, **trained}))
     assert finished(run)
 
 

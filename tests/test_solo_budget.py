@@ -14,7 +14,8 @@ def _run(runs, overrides, points, kept=None):
     folder = runs / str(len(list(runs.iterdir())) if runs.exists() else 0)
     (folder / ".hydra").mkdir(parents=True)
     (folder / ".hydra" / "overrides.yaml").write_text("".join(f"- {o}\n" for o in [*BASE, *overrides]))
-    (folder / "status.json").write_text(json.dumps({"train_done": True, "team_sizes_done": True}))
+    (folder / "status.json").write_text(json.dumps({"train_done": True, "team_sizes_done": True, "trained": True,
+                                                    "experiment": str(folder / "experiment")}))
     metrics = {str(s): {"targets_covered": {"mean": m, "ci95": c, "n": 30}} for s, (m, c) in points.items()}
     (folder / "team_sizes.json").write_text(json.dumps({"metrics": metrics}))
     selected = None if kept is None else {"frames": kept, "headline_value": 1.7}

@@ -36,7 +36,7 @@ import time
 import traceback
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Dict, Iterator, Optional
+from typing import Any, Dict, Iterator, Optional, Tuple
 
 import hydra
 import torch
@@ -78,16 +78,48 @@ class StatusError(ValueError):
     """A run's ``status.json`` that exists but cannot be read; the message names the fix."""
 
 
+_NUMBER, _NONE = (int, float), type(None)
+#: what each field of ``status.json`` holds (``{step}``: each of :data:`STEPS`); a record is
+#: read against it, and a step recorded done must hold what the next steps read of it
+STATUS_SCHEMA: Dict[str, Tuple[type, ...]] = {
+    "state": (str,), "started": _NUMBER, "failed_step": (str, _NONE), "error": (str, _NONE),
+    "traceback": (str, _NONE), "host": (str,), "pid": (int,), "experiment": (str,), "trained": (bool,),
+    "frames": (int,), "iterations_s": _NUMBER, "resumed_from": (list,), "damaged_checkpoints": (list,),
+    "team_sizes_settings": (dict,), "team_sizes_seed": (int, _NONE),
+    "{step}_done": (bool,), "{step}_earlier": (dict, _NONE), "{step}_attempt": (dict, _NONE),
+    "{step}_machines": (list,), "{step}_wall_s": _NUMBER, "{step}_cpu_s": _NUMBER, "{step}_attempts": (int,),
+}
+STEPS = ("train", "team_sizes")
+#: the fields a step recorded done must hold
+DONE_HOLDS = {"train": ("experiment", "trained")}
+
+
+def _check_status(status: Any) -> None:
+    """Raises ``ValueError`` naming the first field of ``status`` that the schema refuses."""
+    if not isinstance(status, dict):
+        raise ValueError(f"a {type(status).__name__}, not a record")
+    fields = {k.format(step=step): types for k, types in STATUS_SCHEMA.items() for step in STEPS}
+    for key, value in status.items():
+        if key not in fields:
+            raise ValueError(f"'{key}' is no field of a run's record (its fields: {sorted(fields)})")
+        if not isinstance(value, fields[key]) or (isinstance(value, bool) and bool not in fields[key]):
+            raise ValueError(f"'{key}' is {value!r}, not {' or '.join(t.__name__ for t in fields[key])}")
+    for step, holds in DONE_HOLDS.items():
+        missing = [k for k in holds if status.get(f"{step}_done") and k not in status]
+        if missing:
+            raise ValueError(f"it records {step} done but holds no {', '.join(missing)}")
+
+
 def read_status(folder: Path) -> Dict[str, Any]:
-    """The run's ``status.json`` (``{}`` if there is none); one that cannot be read raises
-    :class:`StatusError` with its path and the fix."""
+    """The run's ``status.json`` (``{}`` if there is none), read against
+    :data:`STATUS_SCHEMA`; one that cannot be read raises :class:`StatusError` with its path
+    and the fix."""
     path = folder / STATUS_FILE
     if not path.is_file():
         return {}
     try:
         status = json.loads(path.read_text())
-        if not isinstance(status, dict):
-            raise ValueError(f"a {type(status).__name__}, not a record")
+        _check_status(status)
         return status
     except (OSError, ValueError) as error:
         raise StatusError(
