@@ -127,8 +127,16 @@ DEFAULT = {(s, a, m) for s, a, m in GRID if (a in ("isac", "ippo") and m in ("ma
            or (s == "factory" and m == "mates")}
 
 
+#: known to fail: TorchScript actor and critic under SAC with a method that adds no parameter
+#: (Solo): the loss then has none, and TorchRL's SACLoss stops at ``next(self.parameters())``
+#: (StopIteration); a TorchScript module's parameters are outside the module tree (issue 50)
+KNOWN = {("torchscript", "isac", "solo")}
+
+
 @pytest.mark.parametrize("source,algorithm,method", [
-    pytest.param(*case, marks=() if case in DEFAULT else pytest.mark.slow) for case in GRID
+    pytest.param(*case, marks=[*(() if case in DEFAULT else (pytest.mark.slow,)),
+                               *((pytest.mark.xfail(raises=StopIteration, strict=True),) if case in KNOWN else ())])
+    for case in GRID
 ])
 def test_the_loss_reads_the_sources_weights_bit_equal(tmp_path, outside, source, algorithm, method):
     solo_algorithm, policy, critic = LOSSES[algorithm]
