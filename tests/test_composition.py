@@ -129,3 +129,29 @@ def test_the_long_scale_is_the_mini_scale_at_ten_times_the_frames_from_the_same_
     assert (pogema.task.num_agents, pogema.task.size) == (4, 12)
     assert pogema.experiment.max_n_frames == 30_000 and pogema.experiment.on_policy_n_envs_per_worker == 10
     assert pogema.solo.experiment.max_n_frames == 30_000 and pogema.reproduce.checkpoint_frames == 6_000
+
+
+@pytest.mark.slow  # its own solo phase (BenchMARL's default experiment settings, cut to 1,200 frames): 20 s
+def test_the_readmes_python_api_builds_a_mates_experiment_with_benchmarls_own_experiment(tmp_path):
+    # README, "Python API": the configs straight into BenchMARL's Experiment, the solo phase run as it is built
+    import dataclasses
+
+    from benchmarl.algorithms import IppoConfig
+    from benchmarl.environments import VmasTask
+    from benchmarl.experiment import Experiment, ExperimentConfig
+
+    from benchmarl_mates.accounting import experiment_parameter_counts
+    from benchmarl_mates.models.mates_mlp import MatesMlpConfig
+
+    config = ExperimentConfig.get_from_yaml()
+    config.max_n_frames, config.on_policy_collected_frames_per_batch, config.loggers = 1200, 600, []
+    config.save_folder = str(tmp_path)
+    experiment = Experiment(
+        task=VmasTask.NAVIGATION.get_from_yaml(),
+        algorithm_config=MatesIppoConfig(**vars(IppoConfig.get_from_yaml())),
+        model_config=MatesMlpConfig.get_from_yaml(),
+        critic_model_config=dataclasses.replace(MatesMlpConfig.get_from_yaml(), train_head=True),
+        seed=0, config=config,
+    )
+    assert Path(experiment.prerequisites["solo"]).is_file()
+    assert experiment_parameter_counts(experiment)["agents"].trainable == 5_029  # as model=mates

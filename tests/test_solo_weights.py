@@ -138,7 +138,7 @@ KNOWN = {("torchscript", "isac", "solo")}
                                *((pytest.mark.xfail(raises=StopIteration, strict=True),) if case in KNOWN else ())])
     for case in GRID
 ])
-def test_the_loss_reads_the_sources_weights_bit_equal(tmp_path, outside, source, algorithm, method):
+def test_the_loss_reads_the_sources_weights_bit_equal(tmp_path, outside, source, algorithm, method, capsys):
     solo_algorithm, policy, critic = LOSSES[algorithm]
     extra = ["experiment.prefer_continuous_actions=false"] if algorithm in DISCRETE else []
     given, checkpoint = {}, None
@@ -153,6 +153,10 @@ def test_the_loss_reads_the_sources_weights_bit_equal(tmp_path, outside, source,
         shutil.copy(cached, checkpoint)
         extra.append(f"solo.checkpoint={checkpoint}")
     experiment = _build(tmp_path, algorithm, method, *extra)
+    # one outside Q-network in every SAC slot: said at set-up where no per-slot adapter sets the slots apart
+    said = "is one Q-network: each of SAC's 2 Q-slots starts as it" in capsys.readouterr().out
+    assert said == (source in ("factory", "torchscript") and algorithm == "isac" and "critic" in given
+                    and method not in ("mates", "mates_nh"))
     if source == "cache":
         checkpoint = experiment.algorithm.prerequisites["solo"]
     loss = experiment.losses["agents"]

@@ -165,6 +165,11 @@ class PrerequisiteStep:
         for config in backed:
             if config.backbone is None:
                 config.backbone = profile_of(task).solo_network()
+        if (slots is not None and isinstance(critic, SoloBackedConfig) and critic.backbone.get("name") == EXTERNAL
+                and not hasattr(critic.associated_class(), "new_adapter")):  # MATES' slots get adapters of their own
+            print(f"[benchmarl-mates] {critic.backbone['setting']}={critic.backbone['source']} is one Q-network: "
+                  f"each of SAC's {getattr(self.config, slots)} Q-slots starts as it, and with no adapter of their own "
+                  "they stay alike (the min over them is one network's value)", flush=True)
         viewing = [c for c in backed if c.needs_solo_view() and c.solo_view is None]
         loading = [c for c in backed if c.needs_solo_checkpoint()]
         if (loading or viewing) and task in PROFILES:  # the solo phase and the solo view read it
@@ -297,12 +302,14 @@ class PegMarlStep(PrerequisiteStep):
         super().check_options()
 
     def prepare_own(self, task: str) -> None:
+        checkpoint = self.solo_checkpoint(task)
         self.experiment.demonstrations = Demonstrations(
             solo=self.solo_phase(task),
-            checkpoint=self.solo_checkpoint(task),
+            checkpoint=checkpoint,
             transitions=self.settings.demonstrations,
             deterministic=self.settings.deterministic_demonstrations,
         ).load()
+        self.record_prerequisite("solo", checkpoint)  # the policy the demonstrations came from
 
 
 class R2bcStep(PrerequisiteStep):
