@@ -60,7 +60,8 @@ class SharedModules:
 
     def _get_parameters(self, group: str, loss) -> Dict[str, Iterable]:
         parameters = super()._get_parameters(group, loss)
-        if not shared_parameter_ids(loss.actor_network, loss.critic_network):
+        # nothing to train (Solo on POGEMA's shared encoder): no optimizer, as the mixin gives
+        if not parameters or not shared_parameter_ids(loss.actor_network, loss.critic_network):
             return parameters
         self._shared_groups.add(group)
         actor_loss = self.description.actor_loss
