@@ -30,8 +30,11 @@ def test_a_killed_job_resumes_from_its_newest_checkpoint_and_ends_with_one_resul
     first = subprocess.Popen(command, cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                              start_new_session=True)
     deadline = time.time() + 600
-    while not list(run.glob("*/checkpoints/checkpoint_1200.pt")) and first.poll() is None and time.time() < deadline:
-        time.sleep(0.2)
+    # killed once checkpoint_1200 stands alone: the job writes the newest before it removes the one before
+    # (a kill between the two leaves both, and the resume takes the newest; here the count is asserted)
+    while ([p.name for p in run.glob("*/checkpoints/checkpoint_*.pt")] != ["checkpoint_1200.pt"]
+           and first.poll() is None and time.time() < deadline):
+        time.sleep(0.05)
     os.killpg(first.pid, signal.SIGKILL)
     first.wait()
     (left,) = run.glob("*/checkpoints/checkpoint_*.pt")  # only the newest is kept
