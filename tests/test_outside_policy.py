@@ -103,13 +103,21 @@ def test_a_torchscript_policy_runs_frozen_with_a_critic_trained_from_scratch(tmp
     experiment = experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.policy={outside / 'actor.pt'}"))
     out = capsys.readouterr().out
     assert "came without a critic (solo.critic unset): the critic is BenchMARL's MLP (layers/mlp), trained from scratch" in out
-    assert "a TorchScript module of 1,476 parameters, frozen" in out
-    assert "adapter 2,386, network 70,913" in out
-    scripted = next(m for m in experiment.policy.modules() if type(m).__name__ == "ExternalNetwork").network
-    before = [p.clone() for p in scripted.parameters()]
+    assert "a TorchScript module of 1,476 parameters (held in the run's checkpoint)" in out
+    assert "adapter 2,386, frozen 1,476, network 70,913" in out  # the script's weights counted, as frozen
+    # the script's own tensors, reachable: in the loss's parameters (so in its checkpoint), out of every optimizer
+    before = _frozen_and_out_of_the_optimizers(experiment, "backbone.model.module.")
+    scripted = torch.jit.load(str(outside / "actor.pt"))
+    for name, value in scripted.named_parameters():
+        (have,) = [v for k, v in before.items() if k.endswith(f"module.{name}")]
+        assert torch.equal(have.reshape(value.shape), value)
     experiment.run()
-    assert all(torch.equal(a, b) for a, b in zip(before, scripted.parameters()))
+    after = dict(experiment.losses["agents"].named_parameters())
+    assert all(torch.equal(after[k], v) for k, v in before.items())
     assert experiment.total_frames == 1200
+    (checkpoint,) = (tmp_path).rglob("checkpoint_1200.pt")
+    saved = torch.load(checkpoint, map_location="cpu", weights_only=True)["loss_agents"]
+    assert all(torch.equal(saved[k], v) for k, v in before.items())
 
 
 @pytest.mark.parametrize("setting, message", [
@@ -126,6 +134,65 @@ def test_an_outside_policy_that_cannot_serve_is_refused_with_its_setting(tmp_pat
 
 
 def test_a_torchscript_critic_cannot_train_its_head_and_says_what_can(tmp_path, outside):
-    with pytest.raises(ValueError, match=r"shows no parameters \(a TorchScript module\), so its last layer .* factory package.module:function"):
+    with pytest.raises(ValueError, match=r"is a TorchScript module, which computes with its own references to its weights, "
+                                         r"so its last layer .* factory package.module:function"):
         experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.policy={outside / 'actor.pt'}",
                                                f"solo.critic={outside / 'critic.pt'}"))
+
+
+def test_a_torchscript_policy_cannot_be_fine_tuned_and_says_what_can(tmp_path, outside):
+    with pytest.raises(ValueError, match=r"actor.pt is a TorchScript module, .* so it cannot train: give it as a factory "
+                                         r".* or use model=mates"):
+        experiment_from_overrides(ci_overrides(tmp_path, "finetune", "vmas/navigation", f"solo.policy={outside / 'actor.pt'}"))
+
+
+COUNTING = '''
+import torch
+from torch import nn
+
+#: forward calls of every Counting module (the loss's copies included), by the mode they ran in
+CALLS = {"train": 0, "eval": 0}
+
+
+class Counting(nn.Module):
+    """An outside network with batch statistics and dropout: a frozen one must run in eval mode."""
+
+    def __init__(self, out):
+        super().__init__()
+        torch.manual_seed(out)
+        self.net = nn.Sequential(nn.Linear(18, 32), nn.BatchNorm1d(32), nn.Dropout(0.5), nn.Tanh(), nn.Linear(32, out))
+
+    def forward(self, x):
+        CALLS["train" if self.training else "eval"] += 1
+        return self.net(x)
+
+
+def actor():
+    return Counting(4)
+
+
+def critic():
+    return Counting(1)
+'''
+
+
+def test_a_frozen_outside_network_runs_in_eval_mode_and_its_buffers_stay(tmp_path, monkeypatch):
+    """A user's BatchNorm and Dropout: MATES never runs the frozen module in training mode (no
+    dropout, no batch statistics), whatever BenchMARL switches on the policy around it, and
+    its buffers (BatchNorm's running mean and variance) are bit-equal after training."""
+    (tmp_path / "counting_policies.py").write_text(COUNTING)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    import counting_policies
+
+    experiment = experiment_from_overrides(ci_overrides(tmp_path, "mates_nh", "vmas/navigation",
+                                                        "solo.policy=counting_policies:actor",
+                                                        "solo.critic=counting_policies:critic"))
+    experiment.policy.train()  # what a caller may switch on the policy: the frozen module stays in eval mode
+    loss = experiment.losses["agents"]
+    buffers = {k: v.clone() for k, v in loss.named_buffers() if "backbone.model.module." in k}
+    assert any(k.endswith("running_mean") for k in buffers) and any(k.endswith("running_var") for k in buffers)
+    experiment.run()
+    assert counting_policies.CALLS["train"] == 0 and counting_policies.CALLS["eval"] > 0, counting_policies.CALLS
+    after = dict(loss.named_buffers())
+    assert all(torch.equal(after[k], v) for k, v in buffers.items())
+    monkeypatch.delitem(__import__("sys").modules, "counting_policies")

@@ -120,23 +120,15 @@ def _one(expected, name):
 
 GRID = [(s, a, m) for s in SOURCES for a in LOSSES for m in METHODS
         if not (m == "mates_nh" and a not in ("ippo", "isac", "iddpg"))
-        and not (s == "torchscript" and m == "finetune")]  # a TorchScript module shows no parameters to fine-tune
+        and not (s == "torchscript" and m == "finetune")]  # refused: a script computes with its own references
 #: the default suite: every source under ISAC (the re-sampled Q-slots) and IPPO, and every
 #: algorithm from the factory; -m slow the rest of the grid
 DEFAULT = {(s, a, m) for s, a, m in GRID if (a in ("isac", "ippo") and m in ("mates", "finetune"))
            or (s == "factory" and m == "mates")}
 
 
-#: known to fail: TorchScript actor and critic under SAC with a method that adds no parameter
-#: (Solo): the loss then has none, and TorchRL's SACLoss stops at ``next(self.parameters())``
-#: (StopIteration); a TorchScript module's parameters are outside the module tree (issue 50)
-KNOWN = {("torchscript", "isac", "solo")}
-
-
 @pytest.mark.parametrize("source,algorithm,method", [
-    pytest.param(*case, marks=[*(() if case in DEFAULT else (pytest.mark.slow,)),
-                               *((pytest.mark.xfail(raises=StopIteration, strict=True),) if case in KNOWN else ())])
-    for case in GRID
+    pytest.param(*case, marks=() if case in DEFAULT else (pytest.mark.slow,)) for case in GRID
 ])
 def test_the_loss_reads_the_sources_weights_bit_equal(tmp_path, outside, source, algorithm, method, capsys):
     solo_algorithm, policy, critic = LOSSES[algorithm]
@@ -171,11 +163,6 @@ def test_the_loss_reads_the_sources_weights_bit_equal(tmp_path, outside, source,
         for path, model in role_models(getattr(loss, module)):
             prefix = f"{path}." if path else ""
             for inner, solo in model.solo_networks():
-                if source == "torchscript":  # held outside the module tree: the forward reads the file's weights
-                    for name, value in solo.model.network.named_parameters():
-                        assert torch.equal(value, expected[name]) and not value.requires_grad, name
-                        checked += 1
-                    continue
                 for name, _ in solo.model.named_parameters():
                     value = online[f"{prefix}{inner}model.{name}"]
                     want = _one(expected, name)

@@ -8,9 +8,15 @@ counterpart's observation, then, for a Q-critic, the action: BenchMARL's input k
 concatenated on the last dim) ``(batch, *input shape)`` to what BenchMARL's network outputs
 there ``(batch, out)``: a continuous actor its loc and scale parameters (``2 x action
 dims``), a discrete one a logit per action, a Q-network a value per action, a critic one
-value. The output is checked against the action spec when the model is built. One module
-serves every agent (a single-agent policy); the solo network's role (``models/solo_network.py``)
-freezes its parameters.
+value. The output is checked against the action spec when the model is built (finite, of the
+right size, with the module in eval mode), and its tensors against the run's dtype. One
+module serves every agent (a single-agent policy); the solo network's role
+(``models/solo_network.py``) freezes it: its parameters, and its mode (eval whenever it runs).
+
+A TorchScript module's parameters and buffers are kept, as the very same tensors, in a plain
+module tree (:class:`ScriptedTensors`): TorchRL's functional copies, the parameter counts and
+the run's checkpoint see them, though the script computes with its own references (so such a
+module can only be frozen).
 """
 from __future__ import annotations
 
@@ -52,15 +58,77 @@ def load_module(source: str, setting: str) -> nn.Module:
     except (ImportError, AttributeError) as error:
         raise ExternalNetworkError(f"{setting}={source}: {type(error).__name__}: {error}. Give an importable "
                                    "package.module:function (on PYTHONPATH) that returns a torch.nn.Module.") from None
-    module = factory()
+    try:
+        module = factory()
+    except Exception as error:
+        raise ExternalNetworkError(f"{setting}={source}: the factory raised {type(error).__name__}: "
+                                   f"{_first_line(error)}. Fix the factory so that it returns a torch.nn.Module "
+                                   "when called with no arguments.") from error
     if not isinstance(module, nn.Module):
         raise ExternalNetworkError(f"{setting}={source} returned {type(module).__name__}, not a torch.nn.Module.")
     return module
 
 
+def _first_line(error: BaseException) -> str:
+    return str(error).splitlines()[0] if str(error) else "no message"
+
+
 @functools.lru_cache(maxsize=None)
 def _say_once(line: str) -> None:
     print(line, flush=True)  # once per process: a model is built per network and group
+
+
+def check_dtype(module: nn.Module, source: str, setting: str) -> None:
+    """Refuses a module whose floating tensors are not of the run's dtype (torch's default)."""
+    wanted = torch.get_default_dtype()
+    other = [(name, t.dtype) for name, t in [*module.named_parameters(), *module.named_buffers()]
+             if t.is_floating_point() and t.dtype != wanted]
+    if other:
+        name, dtype = other[0]
+        raise ExternalNetworkError(
+            f"{setting}={source} holds {str(dtype).replace('torch.', '')} tensors ('{name}'"
+            f"{f' and {len(other) - 1} more' if len(other) > 1 else ''}), but the run computes in "
+            f"{str(wanted).replace('torch.', '')}: convert the module (module.float()) before saving it or in the factory.")
+
+
+class ScriptedTensors(nn.Module):
+    """A TorchScript module's parameters and buffers, on the script's own storage, under
+    their names in a plain module tree (parameters as frozen ``nn.Parameter`` s: a loaded
+    script shows plain tensors); calling it runs the script. Its mode is the script's."""
+
+    def __init__(self, scripted: torch.jit.ScriptModule):
+        super().__init__()
+        self.__dict__["scripted"] = scripted  # outside the tree: TorchRL cannot copy a ScriptModule
+        self._hold()
+        self.train(scripted.training)
+
+    def _hold(self) -> None:
+        """Holds each of the script's tensors here (again where a move gave it new storage);
+        the script's own references are frozen too (it can only run frozen)."""
+        scripted = self.__dict__["scripted"]
+        for kind, named in (("_parameters", scripted.named_parameters()), ("_buffers", scripted.named_buffers())):
+            for name, tensor in named:
+                tensor.requires_grad_(False)
+                *path, leaf = name.split(".")
+                holder = self
+                for part in path:
+                    holder = holder._modules.setdefault(part, nn.Module())
+                held = getattr(holder, kind).get(leaf)
+                if held is None or held.device != tensor.device or held.data_ptr() != tensor.data_ptr():
+                    getattr(holder, kind)[leaf] = (nn.Parameter(tensor, requires_grad=False) if kind == "_parameters"
+                                                   else tensor)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.__dict__["scripted"](x)
+
+    def train(self, mode: bool = True) -> "ScriptedTensors":
+        self.__dict__["scripted"].train(mode)
+        return super().train(mode)
+
+    def _apply(self, fn, *args, **kwargs):
+        self.__dict__["scripted"]._apply(fn)  # the script's own references; then held here again
+        self._hold()
+        return self
 
 
 class ExternalNetwork(Model):
@@ -80,55 +148,49 @@ class ExternalNetwork(Model):
         if self.centralised or not self.input_has_agent_dim:
             raise ExternalNetworkError(f"{setting}={source}: a single-agent network reads one agent's input, "
                                        "but this model is a centralised one: use it as a decentralised actor or critic.")
-        self.source = source
-        module = load_module(source, setting).to(self.device)
-        if isinstance(module, torch.jit.ScriptModule):
-            # TorchRL's functional copy of a loss's networks cannot see a ScriptModule's
-            # parameters: kept outside the module tree, frozen, moved with the model (_apply)
-            for parameter in module.parameters():
-                parameter.requires_grad_(False)
-            self.__dict__["scripted"] = module
+        self.source, self.setting = source, setting
+        module = load_module(source, setting)
+        check_dtype(module, source, setting)
+        #: a TorchScript module computes with its own references: it cannot train
+        self.scripted = isinstance(module, torch.jit.ScriptModule)
+        if self.scripted:
+            module = ScriptedTensors(module)
             _say_once(f"[benchmarl-mates] {setting}={source}: a TorchScript module of "
-                      f"{sum(p.numel() for p in module.parameters()):,} parameters, frozen (outside the parameter "
-                      "counts and every optimizer)")
-        else:
-            self.module = module
+                      f"{sum(p.numel() for p in module.parameters()):,} parameters (held in the run's checkpoint)")
+        self.module = module.to(self.device)
         leaves = [self.input_spec[key] for key in self.in_keys]
         self.image = len(leaves) == 1 and len(leaves[0].shape) > 2  # (n_agents, C, H, W): fed as it is
         size = leaves[0].shape[1:] if self.image else (sum(leaf.shape[-1] for leaf in leaves),)
         out = self.output_leaf_spec.shape[-1]
+        mode = self.module.training
+        self.module.eval()  # as it runs frozen: batch statistics and dropout off
         with torch.no_grad():
             try:
-                probe = self.network(torch.zeros(1, *size, device=self.device))
+                probe = self.module(torch.zeros(1, *size, device=self.device))
             except Exception as error:
                 raise ExternalNetworkError(
-                    f"{setting}={source} fails on an input of shape {[1, *size]} ({type(error).__name__}: "
-                    f"{str(error).splitlines()[0] if str(error) else ''}): it must take (batch, *the counterpart's "
+                    f"{setting}={source} fails on an input of shape {[1, *size]} in eval mode ({type(error).__name__}: "
+                    f"{_first_line(error)}): it must take (batch, *the counterpart's "
                     "observation shape), the action appended for a Q-critic.") from None
+        self.module.train(mode)
         if not isinstance(probe, torch.Tensor) or tuple(probe.shape) != (1, out):
             got = list(probe.shape) if isinstance(probe, torch.Tensor) else type(probe).__name__
             raise ExternalNetworkError(
                 f"{setting}={source} maps an input of shape {[1, *size]} to {got}, but here BenchMARL's network gives "
                 f"[1, {out}] ({'a value per action, or one value' if self.is_critic else 'a loc and a scale parameter per action dimension for continuous actions, a logit (or Q-value) per action for discrete ones'}): "
                 "make the module's last layer that size for this run's algorithm and action type.")
+        if not torch.isfinite(probe).all():
+            raise ExternalNetworkError(
+                f"{setting}={source} gives non-finite outputs ({probe.flatten()[:4].tolist()}) on an input of zeros of "
+                f"shape {[1, *size]}: check its weights (NaN or inf) before using it as the solo network.")
 
     def _forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         inputs = [tensordict.get(key) for key in self.in_keys]
         x = inputs[0] if len(inputs) == 1 else torch.cat(inputs, dim=-1)
         per_agent = x.shape[: x.dim() - (3 if self.image else 1)]
         flat = x.reshape(-1, *x.shape[len(per_agent):])
-        tensordict.set(self.out_key, self.network(flat).reshape(*per_agent, -1))
+        tensordict.set(self.out_key, self.module(flat).reshape(*per_agent, -1))
         return tensordict
-
-    @property
-    def network(self) -> nn.Module:
-        """The user's module (a TorchScript one is held outside the module tree)."""
-        return self.__dict__.get("scripted") or self.module
-
-    def _apply(self, fn, *args, **kwargs):
-        if "scripted" in self.__dict__:
-            self.__dict__["scripted"]._apply(fn)
-        return super()._apply(fn, *args, **kwargs)
 
 
 @dataclass

@@ -49,16 +49,21 @@ def last_layer_names(names: Iterable[str]) -> List[str]:
     return [name for name in names if name.rsplit(".", 1)[0] == prefix]
 
 
-def head_parameter_names(module: nn.Module) -> List[str]:
-    """Names of the last layer's parameters of ``module``; one without visible parameters
-    (a TorchScript solo network) is refused: its last layer cannot train."""
-    names = [name for name, _ in module.named_parameters()]
-    if not names:
+def refuse_training_a_script(model: nn.Module, what: str, fix: str) -> None:
+    """Refuses to train ``what`` of a TorchScript solo network: the script computes with its
+    own references to its weights, which the loss's functional copies never reach."""
+    if getattr(model, "scripted", False):
         raise ValueError(
-            f"The solo network {getattr(module, 'source', type(module).__name__)} shows no parameters (a TorchScript "
-            "module), so its last layer (the value head MATES trains) cannot train: give it as a factory "
-            "package.module:function returning the module, or use model=mates_nh (the head stays frozen).")
-    return last_layer_names(names)
+            f"{model.setting}={model.source} is a TorchScript module, which computes with its own references to its "
+            f"weights, so {what} cannot train: give it as a factory package.module:function returning the module, "
+            f"or {fix}.")
+
+
+def head_parameter_names(model: nn.Module) -> List[str]:
+    """Names of the last layer's parameters of ``model`` (a TorchScript one is refused)."""
+    refuse_training_a_script(model, "its last layer (the value head MATES trains)",
+                             "use model=mates_nh (the head stays frozen)")
+    return last_layer_names([name for name, _ in model.named_parameters()])
 
 
 class SoloNetwork(RoleModel, Model):
@@ -226,6 +231,14 @@ class FrozenBackbone(SoloNetwork):
         super().__init__(**kwargs)
         self.head = head_parameter_names(self.model) if train_head else []
         apply_roles(self, self.parameter_roles())  # frozen also under BenchMARL's own algorithms
+        self.train(self.training)
+
+    def train(self, mode: bool = True) -> "FrozenBackbone":
+        """``mode`` for this model; the solo network stays in eval mode (a frozen function:
+        no dropout, no batch statistics, buffers unchanged)."""
+        super().train(mode)
+        self.model.train(False)
+        return self
 
     def parameter_roles(self) -> Dict[str, str]:
         return {
@@ -245,6 +258,10 @@ class FineTuned(SoloNetwork):
     """
 
     widen_inputs = True
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        refuse_training_a_script(self.model, "it", "use model=mates (the solo network stays frozen)")
 
     def parameter_roles(self) -> Dict[str, str]:
         trained = self.checkpoint is not None or getattr(self.model, "carries_weights", False)
