@@ -8,9 +8,11 @@ interval of the task's metrics per size, written as JSON, CSV and PNG.
 
 How a policy trained with N agents runs with M: the run's Hydra overrides (its
 ``.hydra/overrides.yaml``) are composed again with ``task.<team size>=M``, which builds
-the same method at M agents; its prerequisite checkpoints (``prerequisites.json``: solo,
-expert) are passed back, so nothing trains; then every loss state dict of the checkpoint
-is loaded into it. The policies are parameter-shared (``share_params``), so no tensor's
+the same method at M agents; its prerequisite checkpoints and outside networks
+(``prerequisites.json``: solo, expert, ``solo.policy``) are passed back, each first compared
+with its recorded digest, and the rebuilt run's inputs are compared with the recorded ones.
+Nothing trains (a solo phase the rebuild would need is refused); then every loss state dict
+of the checkpoint is loaded into it. The policies are parameter-shared (``share_params``), so no tensor's
 shape depends on the team size and the load is exact (a policy with one network per agent
 is refused). ``--overrides`` builds a method that needs no training run (Solo, Random
 policy) from scratch at each size.
@@ -39,8 +41,9 @@ from tqdm import tqdm
 from benchmarl.experiment import Experiment
 
 from benchmarl_mates import arguments
-from benchmarl_mates.prerequisites.step import PREREQUISITES_FILE
-from benchmarl_mates.prerequisites.run import algorithm_name
+from benchmarl_mates.digests import ChangedInputError, check_unchanged
+from benchmarl_mates.prerequisites.record import CHECKPOINT_KINDS, compare_inputs, PREREQUISITES_FILE, read_prerequisites
+from benchmarl_mates.prerequisites.run import algorithm_name, training_forbidden, TrainingForbidden
 from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
 from benchmarl_mates.compose import compose_config, experiment_from_overrides
@@ -137,10 +140,15 @@ def latest_checkpoint(source: Path) -> Path:
     return found[-1]
 
 
-def _hydra_record(folder: Path) -> Path:
-    """The ``.hydra`` folder of experiment folder ``folder``'s run (up to 3 levels above it)."""
+def _hydra_record(folder: Path, needs: Tuple[str, ...] = ("hydra.yaml",)) -> Path:
+    """The ``.hydra`` folder of experiment folder ``folder``'s run (up to 3 levels above it), holding ``needs``."""
     for parent in [folder, *folder.parents][:4]:
         if (parent / ".hydra" / "overrides.yaml").is_file():
+            missing = [f for f in needs if not (parent / ".hydra" / f).is_file()]
+            if missing:
+                raise FileNotFoundError(
+                    f"{parent / '.hydra'} lacks {' and '.join(missing)} (Hydra writes it beside overrides.yaml): "
+                    "restore them from the run's copy, or pass the run's overrides with --overrides ... instead.")
             return parent / ".hydra"
     raise FileNotFoundError(
         f"No .hydra/overrides.yaml up to 3 levels above {folder}: the run was not started "
@@ -152,7 +160,7 @@ def _hydra_record(folder: Path) -> Path:
 def training_team_size(folder: Path, team_key: str) -> int:
     """The team size experiment folder ``folder``'s run trained with (``task.<team_key>`` of
     its composed ``.hydra/config.yaml``, the task's default included)."""
-    return int(OmegaConf.load(_hydra_record(folder) / "config.yaml").task[team_key])
+    return int(OmegaConf.load(_hydra_record(folder, needs=("config.yaml",)) / "config.yaml").task[team_key])
 
 
 def run_overrides(folder: Path) -> Tuple[List[str], str]:
@@ -166,14 +174,34 @@ def run_overrides(folder: Path) -> Tuple[List[str], str]:
     # a run launched on its config's default algorithm or task: named as it composed them
     overrides += [f"{group}={hydra.runtime.choices[group]}" for group in ("algorithm", "task")
                   if not any(o.startswith(f"{group}=") for o in overrides)]
-    prerequisites = folder / PREREQUISITES_FILE
-    if prerequisites.is_file():
-        for kind, path in json.loads(prerequisites.read_text()).items():
-            load_checkpoint(path, fix=(
-                f"it is the {kind} checkpoint this run was built on (recorded in {prerequisites}); the run is "
-                f"rebuilt from it, so restore the file (or train the run again)"))
-            overrides.append(f"{kind}.checkpoint={path}")
+    where = folder / PREREQUISITES_FILE
+    for name, record in read_prerequisites(folder).items():
+        if name in CHECKPOINT_KINDS:
+            fix = (f"it is the {name} checkpoint this run was built on (recorded in {where}); the run is "
+                   f"rebuilt from it, so restore the file (or train the run again)")
+            if "sha256" in record:
+                check_unchanged(record, f"The {name} checkpoint", fix[0].upper() + fix[1:])
+            load_checkpoint(record["path"], fix=fix)
+            overrides.append(f"{name}.checkpoint={record['path']}")
+        else:  # an outside network, by the setting that gave it: its source as recorded (a file by its absolute path)
+            overrides = [o for o in overrides if not o.lstrip("+").startswith(f"{name}=")] + [f"{name}={record['source']}"]
     return overrides, config_name
+
+
+def rebuilt_run(overrides: List[str], config_name: str, checkpoint: Path) -> Experiment:
+    """``checkpoint``'s run built again from ``overrides`` (those of :func:`run_overrides`, with
+    a team size and folders), with nothing trained and every input compared with the
+    recorded ones, and the checkpoint's policy loaded."""
+    folder = checkpoint.parent.parent
+    fix = (f"restore what the run was built on, or train the run again; {PREREQUISITES_FILE} in {folder} names "
+           "every input")
+    with training_forbidden(f"rebuilding the run of {checkpoint} trains nothing: its {PREREQUISITES_FILE} "
+                            f"(in {folder}) names no such checkpoint; restore that file, or train the run again"):
+        experiment = experiment_from_overrides(overrides, config_name)
+    compare_inputs(read_prerequisites(folder), read_prerequisites(experiment.folder_name), str(folder / PREREQUISITES_FILE),
+                   fix)
+    load_policy(experiment, checkpoint)
+    return experiment
 
 
 def load_policy(experiment: Experiment, checkpoint: Path) -> None:
@@ -235,13 +263,12 @@ def evaluate_team_sizes(
     results = {}
     output = {"task": task, "headline": profile.headline, "metrics": results}
     for size in tqdm(sizes, desc="team sizes"):
-        experiment = experiment_from_overrides(
-            [*overrides, f"task.{profile.team_key}={size}", f"experiment.save_folder={scratch}",
-             "experiment.loggers=[]", "experiment.create_json=false"],
-            config_name,
-        )
+        sized = [*overrides, f"task.{profile.team_key}={size}", f"experiment.save_folder={scratch}",
+                 "experiment.loggers=[]", "experiment.create_json=false"]
         if checkpoint is not None:
-            load_policy(experiment, checkpoint)
+            experiment = rebuilt_run(sized, config_name, checkpoint)
+        else:
+            experiment = experiment_from_overrides(sized, config_name)
         table = held_out_metrics(experiment, episodes=episodes, seed=seed)
         results[size] = {}
         for name, values in table.items():
@@ -315,7 +342,10 @@ def main(argv: Optional[Sequence[str]] = None) -> None:
         except (FileNotFoundError, ValueError) as error:
             parser.error(f"argument source: {error}")
         print(f"evaluating {checkpoint}", flush=True)
-        overrides, config_name = run_overrides(checkpoint.parent.parent)
+        try:
+            overrides, config_name = run_overrides(checkpoint.parent.parent)
+        except (ChangedInputError, CheckpointError, FileNotFoundError) as error:
+            parser.error(str(error))
         out = args.out or (checkpoint.parent.parent / "team_sizes")
     else:
         checkpoint, overrides, config_name = None, list(args.overrides), "config"
@@ -333,7 +363,7 @@ def main(argv: Optional[Sequence[str]] = None) -> None:
     try:
         results = evaluate_team_sizes(overrides, checkpoint, sizes, args.episodes, args.seed, args.device,
                                       config_name, finished=write)
-    except PlacementError as error:
+    except (PlacementError, ChangedInputError, CheckpointError, TrainingForbidden) as error:
         parser.error(str(error))
     headline = results["headline"]
     for size, row in results["metrics"].items():

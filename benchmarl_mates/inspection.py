@@ -34,9 +34,8 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 
 from benchmarl.experiment import Experiment
 
-from benchmarl_mates.compose import experiment_from_overrides
 from benchmarl_mates import arguments
-from benchmarl_mates.evaluate import latest_checkpoint, load_policy, on_device, run_overrides, training_team_size
+from benchmarl_mates.evaluate import latest_checkpoint, on_device, rebuilt_run, run_overrides, training_team_size
 from benchmarl_mates.intervals import mean_ci95
 from benchmarl_mates.models.mates import Mates
 from benchmarl_mates.models.roles import role_models
@@ -58,13 +57,11 @@ def rebuild(checkpoint: Path, n_agents: Optional[int] = None, device: Optional[s
     team_key = profile_of(task).team_key
     # the evaluator's overrides leave the team size out (it sets its own): the training one here
     team = [f"task.{team_key}={n_agents or training_team_size(checkpoint.parent.parent, team_key)}"]
-    experiment = experiment_from_overrides(
+    return rebuilt_run(
         [*overrides, *team, f"experiment.save_folder={tempfile.mkdtemp(prefix='mates_inspection_')}",
          "experiment.loggers=[]", "experiment.create_json=false"],
-        config_name,
+        config_name, checkpoint,
     )
-    load_policy(experiment, checkpoint)
-    return experiment
 
 
 def actor_adapter(experiment: Experiment) -> Mates:

@@ -57,7 +57,7 @@ def test_a_killed_job_resumes_from_its_newest_checkpoint_and_ends_with_one_resul
     assert [line.split(",")[0] for line in iterations.read_text().split()] == [str(i) for i in range(4)]
 
     state = torch.load(final, map_location="cpu", weights_only=True)
-    solo = json.loads((experiment / "prerequisites.json").read_text())["solo"]
+    solo = json.loads((experiment / "prerequisites.json").read_text())["solo"]["path"]
     frozen = 0
     for network in ("actor", "critic"):
         prefix = f"{network}_network_params."

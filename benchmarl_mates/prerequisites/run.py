@@ -16,9 +16,10 @@ import dataclasses
 import hashlib
 import json
 import shutil
+from contextlib import contextmanager
 from importlib.metadata import version
 from pathlib import Path
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, Iterator, List, Optional, Tuple
 
 from benchmarl.algorithms import algorithm_config_registry
 from benchmarl.algorithms.common import AlgorithmConfig
@@ -26,6 +27,7 @@ from benchmarl.environments import task_config_registry
 from benchmarl.experiment import Experiment, ExperimentConfig
 
 from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
+from benchmarl_mates.digests import file_sha256
 from benchmarl_mates.machine import machine_facts
 from benchmarl_mates.models.solo_network import model_config_from_dict
 from benchmarl_mates.option_checks import check_algorithm, check_experiment, trained_frames
@@ -85,16 +87,35 @@ def spec_shapes(spec) -> Dict[str, List[int]]:
     return {"/".join(key): list(leaf.shape[1:]) for key, leaf in spec.items(True, True)}
 
 
-def find_record(checkpoint: str | Path) -> Optional[Dict[str, Any]]:
-    """The ``run.json`` of the prerequisite run that wrote ``checkpoint`` (``None`` for a
-    checkpoint of any other BenchMARL run, or an unreadable record)."""
+def find_record(checkpoint: str | Path) -> Optional[Tuple[Path, Dict[str, Any]]]:
+    """The folder and ``run.json`` of the prerequisite run that wrote ``checkpoint`` (``None``
+    for a checkpoint of any other BenchMARL run, or an unreadable record)."""
     for folder in list(Path(checkpoint).expanduser().resolve().parents)[:4]:
         if (folder / MANIFEST).is_file():
             try:
-                return json.loads((folder / MANIFEST).read_text())
+                return folder, json.loads((folder / MANIFEST).read_text())
             except ValueError:
                 return None
     return None
+
+
+class TrainingForbidden(RuntimeError):
+    """A prerequisite run would train where nothing may (the evaluator, the inspection)."""
+
+
+#: why no prerequisite may train now (innermost last), set by :func:`training_forbidden`
+_FORBIDDEN: List[str] = []
+
+
+@contextmanager
+def training_forbidden(reason: str) -> Iterator[None]:
+    """Within it a prerequisite run that is not cached is refused with ``reason`` instead of
+    trained: what only reads a run (the evaluator, the inspection) never trains."""
+    _FORBIDDEN.append(reason)
+    try:
+        yield
+    finally:
+        _FORBIDDEN.pop()
 
 
 @dataclasses.dataclass
@@ -279,8 +300,20 @@ class PrerequisiteRun:
         experiment.run()
         return experiment
 
+    def _recorded_checkpoints(self) -> List[Dict[str, str]]:
+        """``[{"checkpoint", "checkpoint_sha256"}]`` the entry holds now (its own, and those it
+        kept), as its record names them; none for an entry without a readable record."""
+        try:
+            record = json.loads((self.folder / MANIFEST).read_text())
+        except (OSError, ValueError):
+            return []
+        own = [{k: record[k] for k in ("checkpoint", "checkpoint_sha256")}] if "checkpoint_sha256" in record else []
+        return own + list(record.get("earlier_checkpoints", []))
+
     def run(self) -> Path:
         """Trains the experiment into a scratch folder, then moves it into the cache."""
+        if _FORBIDDEN:
+            raise TrainingForbidden(f"The {self.kind} run {self.folder} is not in the cache, and {_FORBIDDEN[-1]}.")
         entry = self.entry
         scratch = entry.scratch()
         print(
@@ -312,6 +345,9 @@ class PrerequisiteRun:
                 )
             manifest = {
                 "checkpoint": str(checkpoints[0].relative_to(scratch)),
+                "checkpoint_sha256": file_sha256(checkpoints[0]),  # what every reuse compares
+                # those of the entry this one replaces, whose folders it keeps (CacheEntry.commit)
+                "earlier_checkpoints": self._recorded_checkpoints(),
                 "key": self.key_fields(),
                 "observation": spec_shapes(experiment.observation_spec),
                 "action": spec_shapes(experiment.action_spec),

@@ -22,10 +22,11 @@ from benchmarl_mates.checkpoints import (
     load_checkpoint,
     network_state,
 )
+from benchmarl_mates.digests import file_sha256
 from benchmarl_mates.losses import family_name
 from benchmarl_mates.option_checks import check_options
 from benchmarl_mates.prerequisites.cache import cache_setting, default_cache_dir
-from benchmarl_mates.prerequisites.run import find_record, PrerequisiteRun
+from benchmarl_mates.prerequisites.run import find_record, MANIFEST, PrerequisiteRun
 from benchmarl_mates.prerequisites.selection import check_selection
 
 
@@ -216,8 +217,8 @@ def check_prerequisite_checkpoint(
     """
     fix = fix or (f"Leave {kind}.checkpoint unset to train (or reuse) the matching {kind} run, or pass "
                   f"a checkpoint of {TRAINED_ON[kind]} and algorithm.")
-    record = find_record(checkpoint)
-    if record is None:
+    found = find_record(checkpoint)
+    if found is None:
         for group in groups:
             held = agents_held(checkpoint, group)
             if held not in (None, agents):
@@ -231,6 +232,8 @@ def check_prerequisite_checkpoint(
               f"for its agents and algorithm family and, when loaded, its tensors' shapes; the task and task settings "
               f"it was trained on cannot be checked", flush=True)
         return
+    folder, record = found
+    _check_content(checkpoint, folder, record, kind, fix)
     held = record.get("key", {}).get("kind")
     if held is not None and held != kind:
         raise CheckpointError(
@@ -258,6 +261,28 @@ def check_prerequisite_checkpoint(
             )
     _check_family(checkpoint, groups, family, kind, fix)
     _check_q_networks(checkpoint, groups, q_networks, kind, fix)
+
+
+def _check_content(checkpoint: str, folder: Path, record: Dict[str, Any], kind: str, fix: str) -> None:
+    """Refuses a checkpoint that is not, byte for byte, the one its record (``run.json`` in
+    ``folder``) describes: the record holds what the checks here read, so a file replaced
+    under its name (another seed's, a renamed one) would pass them as the recorded run."""
+    if "checkpoint_sha256" not in record:
+        raise CheckpointError(f"The {kind} record {folder / MANIFEST} holds no digest of its checkpoint (written by an "
+                              f"earlier version), so {checkpoint} cannot be known by its content. {fix}")
+    # the entry's own checkpoint, and those of the runs it replaced (kept for the runs built on them)
+    recorded = {(folder / str(r["checkpoint"])).resolve(): r["checkpoint_sha256"]
+                for r in [record, *record.get("earlier_checkpoints", [])]}
+    path = Path(checkpoint).expanduser().resolve()
+    if path not in recorded:
+        raise CheckpointError(f"The {kind} checkpoint {checkpoint} is not one its record {folder / MANIFEST} "
+                              f"describes ({', '.join(map(str, recorded))}). {fix}")
+    now = file_sha256(path)
+    if now != recorded[path]:
+        raise CheckpointError(
+            f"The {kind} checkpoint {checkpoint} is not the file its record {folder / MANIFEST} was written with "
+            f"(sha256 {recorded[path][:12]}... recorded, {now[:12]}... now): it was replaced or changed "
+            f"after its run. {fix}")
 
 
 def _check_family(checkpoint: str, groups: Sequence[str], family: Optional[str], kind: str, fix: str) -> None:

@@ -29,6 +29,7 @@ from typing import Dict, Iterable, List, Optional
 import yaml
 
 from benchmarl_mates.atomic_write import write_text_atomically
+from benchmarl_mates.prerequisites.record import PREREQUISITES_FILE, read_prerequisites
 from benchmarl_mates.reproduce.job import read_status
 
 #: in a copied run folder: the package commit and the solo run's record
@@ -54,8 +55,8 @@ def solo_run_record(experiment: Path) -> Optional[Dict]:
     """The ``run.json`` of the solo phase the experiment transferred (``None``: it transferred
     none); one named in its ``prerequisites.json`` whose record is gone is refused (its
     frames would read as 0)."""
-    prerequisites = experiment / "prerequisites.json"
-    solo = json.loads(prerequisites.read_text()).get("solo") if prerequisites.is_file() else None
+    prerequisites = experiment / PREREQUISITES_FILE
+    solo = read_prerequisites(experiment).get("solo", {}).get("path")
     if not solo:
         return None
     record = Path(solo).parent.parent.parent / "run.json"

@@ -1,0 +1,67 @@
+"""What a run built on, known by its content: the sha256 of a file (a solo or expert
+checkpoint, an outside TorchScript network) and of a module's tensors (a factory's network as
+built), recorded with the run and compared before anything reuses it.
+
+A record is ``{"path": <absolute>, "sha256": <hex>}`` for a file, ``{"source": <factory>,
+"state_sha256": <hex>}`` for a module; :func:`check_unchanged` refuses a file whose content is
+no longer the recorded one, naming the file, what it is and the fix.
+"""
+from __future__ import annotations
+
+import hashlib
+from functools import lru_cache
+from pathlib import Path
+from typing import Dict
+
+import torch
+from torch import nn
+
+
+class ChangedInputError(ValueError):
+    """A file or module a run built on is not the one it recorded; the message names the fix."""
+
+
+@lru_cache(maxsize=32)
+def _sha256(path: str, mtime_ns: int, size: int) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def file_sha256(path: str | Path) -> str:
+    """The sha256 of the file's bytes (computed once per file version)."""
+    path = Path(path).expanduser().resolve()
+    stat = path.stat()
+    return _sha256(str(path), stat.st_mtime_ns, stat.st_size)
+
+
+def file_record(path: str | Path) -> Dict[str, str]:
+    """``{"path": <absolute>, "sha256": <hex>}`` of an existing file."""
+    path = Path(path).expanduser().resolve()
+    return {"path": str(path), "sha256": file_sha256(path)}
+
+
+def tensors_sha256(module: nn.Module) -> str:
+    """The sha256 of a module's state: every tensor's name, dtype, shape and bytes, in order."""
+    digest = hashlib.sha256()
+    for name, tensor in module.state_dict().items():
+        tensor = tensor.detach().cpu().contiguous()
+        digest.update(f"{name}|{tensor.dtype}|{tuple(tensor.shape)}|".encode())
+        digest.update(tensor.reshape(-1).view(torch.uint8).numpy().tobytes() if tensor.numel() else b"")
+    return digest.hexdigest()
+
+
+def check_unchanged(recorded: Dict[str, str], what: str, fix: str) -> str:
+    """Refuses ``recorded`` (a :func:`file_record`) whose file is gone or holds other bytes now,
+    naming ``what`` it is and ``fix``; returns its path."""
+    path = Path(recorded["path"])
+    if not path.is_file():
+        raise ChangedInputError(f"{what} {path} is gone: {fix}.")
+    now = file_sha256(path)
+    if now != recorded["sha256"]:
+        raise ChangedInputError(
+            f"{what} {path} is not the file recorded (sha256 {recorded['sha256'][:12]}... recorded, {now[:12]}... now): "
+            f"it was replaced or changed since. {fix}.")
+    return str(path)

@@ -1,0 +1,79 @@
+"""``prerequisites.json``, in each experiment folder: every input the run was built on,
+known by its content (``digests.py``), so that whatever rebuilds the run (the evaluator, the
+inspection) compares before it reuses.
+
+    {"solo": {"path": <absolute>, "sha256": <hex>, "frames": <the checkpoint's own counter>},
+     "expert": {...},                                      # the checkpoints, by kind
+     "solo.policy": {"source": <absolute file>, "path": ..., "sha256": ...},   # a TorchScript file
+     "solo.critic": {"source": <package.module:function>, "state_sha256": <hex>}}  # a factory
+
+A file written before inputs had digests holds ``{kind: path}``; it is read as paths with
+nothing to compare, which :func:`compare_inputs` says.
+"""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Dict
+
+from benchmarl_mates.atomic_write import write_text_atomically
+from benchmarl_mates.checkpoints import load_checkpoint
+from benchmarl_mates.digests import ChangedInputError, file_record, tensors_sha256
+from benchmarl_mates.models.external_network import load_module
+
+PREREQUISITES_FILE = "prerequisites.json"
+#: the kinds of prerequisite checkpoints (the other entries are outside networks, by setting)
+CHECKPOINT_KINDS = ("solo", "expert")
+
+
+def checkpoint_record(checkpoint: str | Path) -> Dict:
+    """A checkpoint's record: its absolute path, sha256 and own frame counter."""
+    record = file_record(checkpoint)
+    state = load_checkpoint(checkpoint).get("state", {})
+    return {**record, "frames": state.get("total_frames")}
+
+
+def outside_network_record(source: str, setting: str) -> Dict:
+    """An outside network's record: a file's digest, or a factory's module state as built."""
+    path = Path(source).expanduser()
+    if path.is_file():
+        return {"source": str(path.resolve()), **file_record(path)}
+    return {"source": source, "state_sha256": tensors_sha256(load_module(source, setting))}
+
+
+def write_prerequisites(folder: str | Path, records: Dict[str, Dict]) -> None:
+    write_text_atomically(Path(folder) / PREREQUISITES_FILE, json.dumps(records, indent=1))
+
+
+def read_prerequisites(folder: str | Path) -> Dict[str, Dict]:
+    """The records of experiment folder ``folder`` (``{}`` where it has no file); an older
+    file's paths as records without digests."""
+    path = Path(folder) / PREREQUISITES_FILE
+    if not path.is_file():
+        return {}
+    try:
+        records = json.loads(path.read_text())
+    except ValueError as error:
+        raise ChangedInputError(f"{path} cannot be read ({error}): restore it, or train the run again.") from None
+    return {k: {"path": v} if isinstance(v, str) else v for k, v in records.items()}
+
+
+def compare_inputs(recorded: Dict[str, Dict], rebuilt: Dict[str, Dict], where: str, fix: str) -> None:
+    """Refuses a rebuilt run whose inputs are not the recorded ones (``where``: the record's
+    file): the same entries, each with the same digests; an old record's entries are
+    compared by path alone, said in one line."""
+    if set(recorded) != set(rebuilt):
+        raise ChangedInputError(f"The run was built on {sorted(recorded) or 'no prerequisite'} ({where}), rebuilt "
+                                f"it takes {sorted(rebuilt) or 'none'}: {fix}.")
+    for name, record in recorded.items():
+        digests = [k for k in ("sha256", "state_sha256") if k in record]
+        if not digests:
+            print(f"[benchmarl-mates] {where} records {name} without a digest (an earlier version): it is taken "
+                  "by its path, its content cannot be compared", flush=True)
+            continue
+        for key in digests:
+            if rebuilt[name].get(key) != record[key]:
+                shown = record.get("path") or record.get("source")
+                raise ChangedInputError(
+                    f"{name} ({shown}) is not what the run was built on ({key} {record[key][:12]}... in {where}, "
+                    f"{str(rebuilt[name].get(key))[:12]}... now): it was replaced or changed since. {fix}.")
