@@ -6,32 +6,37 @@ computed on a random episode, and its features split into o_i and N_i as a table
 
 Any override ``benchmarl.run`` takes is taken (``algorithm=ippo model=mates`` unless given). Each check
 prints one line; a problem names the profile field (``TaskProfile.<field>``) or the setting
-that fixes it, and the command exits 1 after the first one. Random actions, seed 0, two
-environments, one episode each (at most ``tasks.neighbours.MAX_CHECK_STEPS`` steps): seconds.
-The same mask and counterpart checks run before any training (``algorithms/common.py``).
+that fixes it, and the command exits 1 after the first one. Random actions, environments and
+torch seeded 0 (two checks print the same), two environments, one episode each (at most
+``tasks.neighbours.MAX_CHECK_STEPS`` steps): seconds. The run's own option checks run first.
+The same mask, counterpart and metric checks run before any training of a plugin's task
+(``prerequisites/step.py``).
 """
 from __future__ import annotations
 
-import math
 import sys
-from typing import Dict, List, Optional, Sequence
+from typing import List, Optional, Sequence
 
 import torch
 from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf
 
 from benchmarl.environments import task_config_registry
-from benchmarl.hydra_config import load_algorithm_config_from_hydra, load_experiment_config_from_hydra
+from benchmarl.hydra_config import (
+    load_algorithm_config_from_hydra, load_experiment_config_from_hydra, load_model_config_from_hydra,
+)
 
 from benchmarl_mates.compose import compose_config
 from benchmarl_mates.hydra_callbacks import check_job_task
 from benchmarl_mates.models.solo_network import model_config_from_dict
+from benchmarl_mates.option_checks import check_algorithm, check_experiment, trained_frames
 from benchmarl_mates.tasks.counterpart import check_counterpart
-from benchmarl_mates.tasks.metrics import first_episode
+from benchmarl_mates.tasks.metrics import random_episode_metrics
 from benchmarl_mates.tasks.neighbours import (
-    CHECK_ENVS, check_mask_in_counterpart, check_steps, index_ranges, moved, neighbour_mask, observed,
+    CHECK_ENVS, check_mask_in_counterpart, check_mask_in_team, check_steps, counterpart_envs, index_ranges,
+    neighbour_mask, observed,
 )
-from benchmarl_mates.tasks.profile import acts_continuous, TaskProfile
+from benchmarl_mates.tasks.profile import acts_continuous
 from benchmarl_mates.tasks.registry import profile_of
 
 #: the observation key MATES adapts (``MatesAlgorithm.solo_view``)
@@ -54,46 +59,31 @@ def feature_table(mask: torch.Tensor) -> List[str]:
     return rows
 
 
-def _metrics(profile: TaskProfile, rollout, config: Dict) -> Dict[str, float]:
-    """The profile's episode metrics of each env's first episode, checked: a dict of
-    finite scalar tensors holding the headline."""
-    values: Dict[str, List[float]] = {}
-    for episode in rollout.unbind(0):
-        table = profile.episode_metrics(first_episode(episode), config)
-        if not isinstance(table, dict) or profile.headline not in table:
-            names = sorted(table) if isinstance(table, dict) else type(table).__name__
-            raise CheckFailed(f"TaskProfile.episode_metrics gave {names}, without the headline "
-                              f"'{profile.headline}' (TaskProfile.headline): return a dict holding it.")
-        unknown = sorted(set(profile.lower_is_better) - set(table))
-        if unknown:
-            raise CheckFailed(f"TaskProfile.lower_is_better names {unknown}, which episode_metrics does not give "
-                              f"(it gives {sorted(table)}): list only metrics it returns.")
-        for name, value in table.items():
-            if not isinstance(value, torch.Tensor) or value.numel() != 1 or not math.isfinite(float(value)):
-                raise CheckFailed(f"TaskProfile.episode_metrics' '{name}' is {value!r}: each metric must be a "
-                                  "finite scalar tensor of the episode (it gets the episode's rollout, BenchMARL's "
-                                  "keys, and the task config).")
-            values.setdefault(name, []).append(float(value))
-    return {name: sum(v) / len(v) for name, v in values.items()}
-
-
 def run_checks(overrides: Sequence[str]) -> None:
     """Every check of the module docstring on the task ``overrides`` compose; raises
     :class:`CheckFailed` at the first problem."""
     defaults = [f"{group}={value}" for group, value in (("algorithm", "ippo"), ("model", "mates"))
                 if not any(o.startswith(f"{group}=") for o in overrides)]
+    torch.manual_seed(0)  # the random actions: the same check prints the same numbers
     try:
         config = compose_config([*defaults, *overrides])
         check_job_task(config)  # the method, the algorithm on the task, the task's fields
         name = config.hydra.runtime.choices.task
         profile = profile_of(name)
-    except (ValueError, ConfigCompositionException) as error:
+        # the run's own option checks: the experiment's, the algorithm's, the models' (made as the run makes them)
+        algorithm_config = load_algorithm_config_from_hydra(config.algorithm)
+        experiment_config = load_experiment_config_from_hydra(config.experiment)
+        check_experiment(experiment_config)
+        check_algorithm(algorithm_config)
+        trained_frames(experiment_config, algorithm_config.on_policy())
+        for node in ("model", "critic_model"):
+            load_model_config_from_hydra(config[node])
+    except (ValueError, TypeError, ConfigCompositionException) as error:
         raise CheckFailed(str(error).splitlines()[0]) from None
     task_config = OmegaConf.to_container(config.task, resolve=True)
     task = task_config_registry[name].get_task(task_config)
     algorithm = config.hydra.runtime.choices.algorithm
-    continuous = acts_continuous(task, load_algorithm_config_from_hydra(config.algorithm),
-                                 load_experiment_config_from_hydra(config.experiment).prefer_continuous_actions)
+    continuous = acts_continuous(task, algorithm_config, experiment_config.prefer_continuous_actions)
     _say(f"task={name} under algorithm={algorithm}: {'continuous' if continuous else 'discrete'} actions, "
          f"team of {task_config[profile.team_key]} (task.{profile.team_key})")
     try:
@@ -129,25 +119,25 @@ def run_checks(overrides: Sequence[str]) -> None:
     where = f"{name} ({group}/{OBSERVATION})"
     try:
         mask = neighbour_mask(profile, task_config, shape, where)
-        alone = check_mask_in_counterpart(task, group, shape, mask, where, continuous)
+        alone_envs = counterpart_envs(task_config[profile.team_key])
+        alone = check_mask_in_counterpart(task, group, shape, mask, where, continuous, envs=alone_envs)
     except ValueError as error:
         raise CheckFailed(str(error)) from None
     _say(f"N_i (TaskProfile.neighbours): {int(mask.sum())} of {mask.numel()} features, constant in "
-         f"{CHECK_ENVS} whole counterpart episodes of random actions: ok")
+         f"{alone_envs} whole counterpart episodes of random actions: ok")
     for row in feature_table(mask):
         _say(f"  {row}")
-    still = ~moved(alone) & ~mask
-    if still.any():
-        _say(f"note: o_i features {', '.join(index_ranges(still))} never moved in the counterpart's episodes, so "
-             "they were not tested for belonging to N_i")
-    quiet = ~moved(team) & mask
-    if bool(quiet.all()):
-        raise CheckFailed(f"{where}: N_i never changed in {CHECK_ENVS} team episodes of {steps} steps: the mask "
-                          "(TaskProfile.neighbours) is not where the task shows other agents, or they never come "
-                          "into view at this team size.")
-    if quiet.any():
-        _say(f"note: N_i features {', '.join(index_ranges(quiet))} never changed in the team's episodes")
-    metrics = _metrics(profile, rollout, task_config)
+    try:
+        notes = check_mask_in_team(alone, team, mask, where, steps)
+    except ValueError as error:
+        raise CheckFailed(str(error)) from None
+    for note in notes:
+        _say(f"note: {note}")
+    try:
+        metrics = random_episode_metrics(rollout, profile.episode_metrics, task_config, profile.headline,
+                                         profile.lower_is_better)
+    except ValueError as error:
+        raise CheckFailed(str(error)) from None
     shown = ", ".join(f"{k}={v:.4g}" for k, v in metrics.items())
     _say(f"metrics (TaskProfile.episode_metrics) of random-action episodes: {shown}; headline "
          f"'{profile.headline}': ok")

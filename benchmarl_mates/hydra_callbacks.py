@@ -7,6 +7,8 @@ and a method under an algorithm it has no meaning for in a model's error.
 """
 from __future__ import annotations
 
+import importlib
+import importlib.util
 from pathlib import Path
 from typing import Any
 
@@ -14,19 +16,58 @@ from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 from benchmarl_mates.methods import check_method_algorithm, METHODS
+from benchmarl_mates.option_checks import check_option
 from benchmarl_mates.tasks.registry import check_algorithm_task, check_task_config
 
 
 def check_job_task(config: DictConfig) -> None:
     """The method under the algorithm, the algorithm on the task (for this package's
     methods), then the task's profile check on ``task.*``, of a job config (with its
-    ``hydra`` node)."""
+    ``hydra`` node), and the seed."""
     choices = config.hydra.runtime.choices
     check_method_algorithm(choices.model, choices.algorithm)
     if choices.model in METHODS and not choices.model.startswith("layers/"):
         check_algorithm_task(choices.algorithm, choices.task)
     check_task_config(choices.task, OmegaConf.to_container(config.task, resolve=True))
     check_save_folder(config.experiment.get("save_folder"))
+    check_runs_here(config.experiment)
+    for node in ("model", "critic_model"):
+        if node in config:
+            check_class_names(node, config[node])
+    if "seed" in config:  # BenchMARL seeds numpy and torch with it first thing in Experiment
+        check_option("seed", config.seed, "seed")
+
+
+def check_runs_here(experiment: DictConfig) -> None:
+    """Refuses, before anything trains, an experiment this environment would stop at its
+    first evaluation or logger: BenchMARL's default ``loggers: [csv, wandb]`` without wandb,
+    ``render: true`` where torchvision has no ``io.write_video`` (0.29, as constraints.txt pins)."""
+    fix = "or experiment=mates, this package's runnable defaults"
+    if "wandb" in list(experiment.get("loggers") or []) and importlib.util.find_spec("wandb") is None:
+        raise ValueError(f"experiment.loggers={list(experiment.loggers)}: wandb is not installed, so BenchMARL's logger "
+                         f"stops the run: set experiment.loggers=[csv] (or pip install wandb), {fix}.")
+    if experiment.get("render") and experiment.get("evaluation") and list(experiment.get("loggers") or []):
+        import torchvision.io
+
+        if not hasattr(torchvision.io, "write_video"):
+            raise ValueError(f"experiment.render=true: torchvision {torchvision.__version__} has no io.write_video, which "
+                             f"BenchMARL's video logging calls at the first evaluation: set experiment.render=false, {fix}.")
+
+
+def check_class_names(node: str, model: DictConfig) -> None:
+    """Refuses a ``<node>.*_class`` that names no importable class (BenchMARL imports each
+    ``*_class`` field of a model config by its dotted name, in torch's words otherwise)."""
+    for key, value in model.items():
+        if not str(key).endswith("class") or value is None:
+            continue
+        module, _, name = str(value).rpartition(".")
+        try:
+            found = getattr(importlib.import_module(module), name, None) if module else None
+        except ImportError:
+            found = None
+        if not isinstance(found, type):
+            raise ValueError(f"{node}.{key}={value}: no such class (a dotted name of an importable class is needed); "
+                             f"e.g. {node}.{key}=torch.nn.Tanh.")
 
 
 def check_save_folder(save_folder) -> None:

@@ -39,6 +39,11 @@ def test_the_check_takes_the_runs_overrides(capsys):
      r"counterpart's N_i is not constant over 100-step episodes \(it changes at 1 of its 13 positions: 5\)"),
     (["task=vmas/navigation"], lambda shape: (torch.arange(shape[-1]) < 2) | (torch.arange(shape[-1]) > 16),  # position only
      r"counterpart's N_i is not constant"),
+    # the N_i tests look at N_i's features: alone, the agent lidar never changes
+    (["task=vmas/navigation", "task.n_agents=1"], None, r"problem: vmas/navigation \(agents/observation\): N_i never changed in 2 team episodes"),
+    # what a run refuses, the check refuses
+    (["task=vmas/navigation", "experiment.max_n_frames=0"], None, r"problem: experiment.max_n_frames=0: must be a whole number >= 1"),
+    (["task=vmas/navigation", "model.lr=-1"], None, r"problem: model.lr=-1: must be a number > 0"),
 ])
 def test_the_check_names_each_problem_with_its_field(monkeypatch, capsys, overrides, mask, message):
     import re
@@ -63,3 +68,28 @@ def test_the_check_refuses_a_lower_is_better_metric_the_task_does_not_give(monke
     assert main(["task=vmas/navigation"]) == 1
     err = capsys.readouterr().err
     assert "TaskProfile.lower_is_better names ['steps'], which episode_metrics does not give" in err, err
+
+
+def test_two_identical_checks_print_the_same(capsys):
+    assert main(["task=vmas/navigation"]) == 0
+    first = capsys.readouterr().out
+    assert main(["task=vmas/navigation"]) == 0
+    assert capsys.readouterr().out == first
+
+
+def test_n_i_left_in_o_i_is_named_where_it_shows_n_is_signature(monkeypatch, capsys):
+    """Half of Navigation's agent lidar (6-11) left in o_i: the rays that saw another agent in the
+    team's episodes and never alone are named. A note, not a failure: on random episodes the
+    task's own rare features show the same signature (Discovery's target lidar)."""
+    import re
+
+    from benchmarl_mates.tasks import vmas
+
+    monkeypatch.setattr(vmas, "_trailing", lambda shape, start: torch.arange(shape[-1]) >= 12)
+    assert main(["task=vmas/navigation"]) == 0
+    out = capsys.readouterr().out
+    named = re.search(r"note: o_i features ([0-9, -]+) are constant in the counterpart's episodes and moved in the team's, "
+                      r"as N_i's do: if they show other agents, add them to the N_i mask", out)
+    assert named, out
+    positions = {int(p) for part in named.group(1).split(", ") for p in range(int(part.split("-")[0]), int(part.split("-")[-1]) + 1)}
+    assert positions and positions <= set(range(6, 12))

@@ -147,6 +147,13 @@ BAD_OVERRIDES = {
     "zero minibatch size": (["experiment.on_policy_minibatch_size=0"], r"experiment.on_policy_minibatch_size=0: must be a whole number >= 1"),
     "negative experiment learning rate": (["experiment.lr=-1"], r"experiment.lr=-1.0: must be a number > 0"),
     "negative critic warm-up": (["algorithm=isac", "algorithm.critic_warmup_frames=-5"], r"algorithm.critic_warmup_frames=-5: must be a whole number >= 0"),
+    "a negative seed": (["seed=-1"], r"seed=-1: must be a whole number in \[0, 2\*\*32\); e.g. seed=0\."),
+    "a seed numpy cannot take": (["seed=1099511627776"], r"seed=1099511627776: must be a whole number in \[0, 2\*\*32\)"),
+    # options where they mean nothing, or at values that switch learning off (algorithms/option_scope.py)
+    "a warm-up under an algorithm without one": (["+algorithm.critic_warmup_frames=600"], r"algorithm.critic_warmup_frames=600: ippo has no such option: it means something only under ISAC, MAPPO, MASAC and MADDPG.*Drop it\."),
+    "a warm-up as long as the run": (["algorithm=mappo", "algorithm.critic_warmup_frames=1000000"], r"algorithm.critic_warmup_frames=1000000 holds the actor \(and SAC's temperature\) for the whole run of 1,200 frames: the policy would never train"),
+    "a critic that never trains": (["algorithm=mappo", "algorithm.critic_coef=0"], r"algorithm.critic_coef=0.0 weights the critic's loss by 0: the critic never trains.*Set it > 0"),
+    "the actor's last layer trained under IPPO": (["model.train_head=true"], r"model.train_head=true: it means something only under IQL, VDN and QMIX, whose policy is the Q-network \(an actor's last layer is the single-agent policy's own, which stays frozen; MATES' value head is the critic's: critic_model.train_head\), not under ippo"),
     "a POGEMA map too small": (["task=pogema/lifelong", "task.size=2"], r"pogema cannot place 64 agents .*task.size=2, task.density=0.3.*use a larger task.size"),
     # task fields: checked like the package's options, the example their default
     "a negative lidar range": (["task.lidar_range=-0.35"], r"task.lidar_range=-0.35: must be a number > 0; e.g. task.lidar_range=0.35\."),
@@ -158,6 +165,8 @@ BAD_OVERRIDES = {
     "an obstacle density past 1": (["task=pogema/lifelong", "task.density=1.5"], r"task.density=1.5: must be a number in \[0, 1\); e.g. task.density=0.3\."),
     "an unknown collision system": (["task=pogema/lifelong", "task.collision_system=bumper"], r"task.collision_system='bumper': must be one of soft, priority, block_both; e.g. task.collision_system=soft\."),
     "an unknown reward": (["task=pogema/lifelong", "task.reward=coins"], r"task.reward='coins': must be one of path, goal"),
+    "an activation class that does not exist": (["model.adapter_activation_class=torch.nn.Tanhh"], r"model.adapter_activation_class=torch.nn.Tanhh: no such class \(a dotted name of an importable class is needed\); e.g. model.adapter_activation_class=torch.nn.Tanh\."),
+    "a POGEMA map pogema does not hold": (["task=pogema/lifelong", "task.map_name=nowhere"], r"task.map_name=nowhere: pogema's grid registry holds no map of that name, so pogema would draw a random map instead"),
     "a map seed numpy refuses": (["task=pogema/lifelong", "task.seed=-1"], r"task.seed=-1: must be a whole number in \[0, 2\*\*32\); e.g. task.seed=0\."),
     "no observation radius": (["task=pogema/lifelong", "task.obs_radius=0"], r"task.obs_radius=0: must be a whole number >= 1; e.g. task.obs_radius=5\."),
 }
@@ -867,12 +876,12 @@ def test_retraining_the_solo_phase_leaves_the_runs_built_on_the_earlier_one_eval
     assert first.returncode == 0 and "solo phase reused" in first.stdout, first.stdout[-2000:]
     mates = _run_folder(tmp_path, "mates")
     experiment = next(p.parent for p in mates.rglob("prerequisites.json"))
-    earlier = json.loads((experiment / "prerequisites.json").read_text())["solo"]
+    earlier = json.loads((experiment / "prerequisites.json").read_text())["solo"]["path"]
     retrained = _job(tmp_path, "model=solo", "solo.retrain=true")
     assert retrained.returncode == 0, retrained.stderr[-2000:]
     assert "trained again: the earlier run (" in retrained.stdout and "stay there for the runs built on them" in retrained.stdout
     solo = tmp_path / "out" / "runs" / "ci" / "algorithm=ippo,model=solo,solo.retrain=true,task=vmas/navigation"
-    later = json.loads(next(solo.rglob("prerequisites.json")).read_text())["solo"]
+    later = json.loads(next(solo.rglob("prerequisites.json")).read_text())["solo"]["path"]
     assert later != earlier and Path(earlier).is_file() and Path(later).is_file()
     overrides, config_name = run_overrides(experiment)
     results = evaluate_team_sizes(overrides, latest_checkpoint(experiment), [2], 2, seed=1000, config_name=config_name)
@@ -1071,3 +1080,243 @@ def test_a_run_record_is_read_against_its_schema_not_trusted(tmp_path, record, m
     (tmp_path / "status.json").write_text(json.dumps(record))
     with pytest.raises(StatusError, match=re.escape(message) + ".*Restore it, or delete it"):
         read_status(tmp_path)
+
+
+OUTSIDE_FAULTS = '''
+import torch
+from torch import nn
+
+
+def float64():
+    return nn.Sequential(nn.Linear(18, 4)).double()
+
+
+def nan_weights():
+    network = nn.Linear(18, 4)
+    with torch.no_grad():
+        network.bias.fill_(float("nan"))
+    return network
+
+
+def raising():
+    raise FileNotFoundError("weights.pt is not there")
+'''
+
+
+@pytest.mark.parametrize("factory,message", [
+    ("float64", r"solo.policy=outside_faults:float64 holds float64 tensors \('0.weight' and 1 more\), but the run computes "
+                r"in float32: convert the module \(module.float\(\)\)"),
+    ("nan_weights", r"solo.policy=outside_faults:nan_weights gives non-finite outputs \(\[nan, .*\) on an input of zeros "
+                    r"of shape \[1, 18\]: check its weights"),
+    ("raising", r"solo.policy=outside_faults:raising: the factory raised FileNotFoundError: weights.pt is not there\. "
+                r"Fix the factory"),
+])
+def test_an_outside_network_that_cannot_run_frozen_is_refused_naming_the_setting(tmp_path, untouched, monkeypatch,
+                                                                                   factory, message):
+    """Third-party words wrapped, and the outside module checked where it is built: its dtype,
+    its outputs (finite, in eval mode), its factory's own exception."""
+    (tmp_path / "outside_faults.py").write_text(OUTSIDE_FAULTS)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, "outside_faults", raising=False)
+    with pytest.raises(ValueError, match=message):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates_nh", "vmas/navigation", f"solo.policy=outside_faults:{factory}"))
+
+
+def test_a_cache_entry_whose_checkpoint_was_replaced_under_its_name_is_refused(tmp_path, trained_cache, monkeypatch):
+    """Inputs known by their content: the entry's checkpoint replaced by another of the same
+    name and shapes (another seed's weights) is not reused as the recorded run."""
+    run = _copy_of(trained_cache, tmp_path)
+    checkpoint = run.cached_checkpoint()
+    state = torch.load(checkpoint, map_location="cpu", weights_only=True)
+    name = next(k for k in state["loss_agents"] if k.endswith("weight"))
+    state["loss_agents"][name] = state["loss_agents"][name] + 1.0
+    torch.save(state, checkpoint)
+    before = _checkpoints_under(tmp_path / "cache")
+    monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(tmp_path / "cache"))
+    (tmp_path / "run").mkdir()
+    with pytest.raises(CheckpointError, match=r"The solo checkpoint .*checkpoint_1200.pt is not the file its record .*run.json "
+                                              r"was written with \(sha256 .* recorded, .* now\): it was replaced or changed after "
+                                              r"its run. The solo cache entry .* train it again with solo.retrain=true"):
+        experiment_from_overrides(ci_overrides(tmp_path / "run", "mates"))
+    assert _checkpoints_under(tmp_path / "cache") == before  # nothing trained in its place
+
+
+def test_a_record_without_a_digest_is_not_trusted(tmp_path, trained_cache, monkeypatch):
+    import json
+
+    run = _copy_of(trained_cache, tmp_path)
+    record = json.loads((run.folder / "run.json").read_text())
+    del record["checkpoint_sha256"]
+    (run.folder / "run.json").write_text(json.dumps(record))
+    monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(tmp_path / "cache"))
+    (tmp_path / "run").mkdir()
+    with pytest.raises(CheckpointError, match=r"holds no digest of its checkpoint \(written by an earlier version\), so .* "
+                                              r"cannot be known by its content. The solo cache entry"):
+        experiment_from_overrides(ci_overrides(tmp_path / "run", "mates"))
+
+
+def test_the_evaluator_never_trains_a_solo_phase_the_run_does_not_record(tmp_path, monkeypatch):
+    """A run rebuilt (the evaluator, the inspection) whose prerequisites.json is gone, with an
+    empty cache: its solo phase is refused, not trained."""
+    from benchmarl_mates.evaluate import rebuilt_run
+    from benchmarl_mates.prerequisites.run import TrainingForbidden
+
+    checkpoint = tmp_path / "run" / "experiment" / "checkpoints" / "checkpoint_1200.pt"  # no prerequisites.json beside
+    checkpoint.parent.mkdir(parents=True)
+    (tmp_path / "scratch").mkdir()
+    monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(tmp_path / "empty_cache"))
+    with pytest.raises(TrainingForbidden, match=r"The solo run .* is not in the cache, and rebuilding the run of .* trains "
+                                                r"nothing: its prerequisites.json \(in .*\) names no such checkpoint; restore"):
+        rebuilt_run(ci_overrides(tmp_path / "scratch", "solo"), "config", checkpoint)
+    assert _checkpoints_under(tmp_path / "empty_cache") == []
+
+
+def test_the_evaluator_takes_an_outside_policy_by_its_recorded_content(tmp_path, monkeypatch):
+    """``solo.policy`` given relative: recorded absolute, so the evaluator finds it from another
+    folder; replaced afterwards: refused, not evaluated as the run."""
+    import os
+    import subprocess
+
+    from torch import nn
+
+    from benchmarl_mates.digests import ChangedInputError
+    from benchmarl_mates.evaluate import evaluate_team_sizes, latest_checkpoint, run_overrides
+
+    def save(seed):
+        torch.manual_seed(seed)
+        network = nn.Sequential(nn.Linear(18, 32), nn.Tanh(), nn.Linear(32, 4))
+        torch.jit.save(torch.jit.script(network), tmp_path / "actor.pt")
+
+    save(0)
+    run = tmp_path / "run"
+    subprocess.run([sys.executable, "-m", "benchmarl.run", "algorithm=ippo", "task=vmas/navigation", "experiment=ci",
+                    "model=mates_nh", "solo.policy=actor.pt", f"hydra.run.dir={run}"],
+                   cwd=tmp_path, check=True, capture_output=True, timeout=900, env=dict(os.environ))
+    checkpoint = latest_checkpoint(run)
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    overrides, config_name = run_overrides(checkpoint.parent.parent)
+    assert f"solo.policy={tmp_path / 'actor.pt'}" in overrides
+    results = evaluate_team_sizes(overrides, checkpoint, [2], 1, seed=1000, config_name=config_name)
+    assert results["metrics"][2]["completion"]["n"] == 1
+    save(1)  # the same name, other weights
+    with pytest.raises(ChangedInputError, match=r"solo.policy \(.*actor.pt\) is not what the run was built on \(sha256 .* "
+                                                r"in .*prerequisites.json, .* now\): it was replaced or changed since"):
+        evaluate_team_sizes(overrides, checkpoint, [2], 1, seed=1000, config_name=config_name)
+
+
+def test_a_solo_setting_for_a_method_without_a_solo_network_is_said_not_read(tmp_path, untouched, capsys):
+    """A scale or sweep may set solo.* for every method: where no solo network is read, one
+    line says so (and nothing trains for it)."""
+    experiment_from_overrides(ci_overrides(tmp_path, "layers/mlp", "vmas/navigation", "solo.select=best"))
+    assert "solo (select=best): this method holds no solo network, so no solo setting is read" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("changes,message", [
+    ({"figure": "fig5"}, r"reproduce.figure='fig5': must be one of fig2, fig3, fig4"),
+    ({"threads": 0}, r"reproduce.threads=0: must be a whole number >= 1"),
+    ({"team_sizes": [0]}, r"reproduce.team_sizes=\[0\]: must be distinct whole numbers >= 1"),
+    ({"episodes": 0}, r"reproduce.episodes=0: must be a whole number >= 1"),
+    ({"figuer": "fig3"}, r"reproduce has no option figuer: its options are figure, .*\(conf/reproduce.yaml\)"),
+])
+def test_a_reproduce_option_is_checked_before_any_step(changes, message):
+    from benchmarl_mates.reproduce.job import check_reproduce
+
+    node = {"figure": "fig3", "out": "out", "scale": "ci", "threads": 1, "checkpoint_frames": 0, "episodes": 30,
+            "team_sizes": None, **changes}
+    with pytest.raises(ValueError, match=message):
+        check_reproduce(node)
+
+
+def test_a_rerun_with_a_refused_team_size_leaves_the_finished_evaluation_done(tmp_path, finished_solo_job):
+    import json
+
+    folder = _copy_of_job(finished_solo_job, tmp_path)
+    before = json.loads((folder / "status.json").read_text())
+    rerun = _job(tmp_path, "model=solo", "reproduce.figure=fig3", "reproduce.team_sizes=[0]")
+    assert rerun.returncode == 1 and "[reproduce] reproduce.team_sizes=[0]: must be distinct whole numbers" in rerun.stderr
+    assert json.loads((folder / "status.json").read_text()) == before  # nothing marked undone
+
+
+def test_a_plugins_metric_profile_is_checked_before_its_solo_phase(tmp_path, untouched, monkeypatch):
+    """A run checks what the check command checks: a task that is not shipped gets its
+    profile's metrics computed on random team episodes before anything trains."""
+    import dataclasses
+
+    from benchmarl_mates.prerequisites import step
+    from benchmarl_mates.tasks import registry
+
+    profile = dataclasses.replace(registry.PROFILES["vmas/navigation"], lower_is_better=("steps",))
+    monkeypatch.setitem(registry.PROFILES, "vmas/navigation", profile)
+    monkeypatch.setattr(step, "SHIPPED_TASKS", ())  # as a plugin's task
+    with pytest.raises(ValueError, match=r"TaskProfile.lower_is_better names \['steps'\], which episode_metrics does not give"):
+        experiment_from_overrides(ci_overrides(tmp_path))
+
+
+def test_the_aggregate_never_pools_runs_of_other_task_settings():
+    """Seed-0 runs trained with 3 and with 5 agents are two cells, not one "MATES, seed 0";
+    a setting every run of a cell shares names nothing."""
+    from benchmarl_mates.reproduce.aggregate import Run, name_differing_settings
+
+    def run(agents):
+        made = Run.__new__(Run)  # only what a cell's name reads
+        made.algorithm, made.task, made.budget, made.settings_named = "ippo", "vmas/navigation", "", ""
+        made.task_settings = {"task.n_agents": agents} if agents else {}
+        return made
+
+    three, five, again, default = run("3"), run("5"), run("3"), run(None)
+    name_differing_settings([three, five, again, default])
+    assert three.cell == again.cell == "IPPO vmas/navigation, task.n_agents=3"
+    assert five.cell == "IPPO vmas/navigation, task.n_agents=5"
+    assert default.cell == "IPPO vmas/navigation, task.n_agents=default"
+    alike = [run("8"), run("8")]
+    name_differing_settings(alike)
+    assert {r.cell for r in alike} == {"IPPO vmas/navigation"}
+
+
+def test_the_aggregate_names_a_cut_results_file(tmp_path):
+    from benchmarl_mates.reproduce.aggregate import _read_json
+
+    cut = tmp_path / "team_sizes.json"
+    cut.write_text('{"metrics": {"2": {')
+    with pytest.raises(ValueError, match=r"team_sizes.json cannot be read \(.*\): it was cut or changed by hand; run the "
+                                         r"run's step again"):
+        _read_json(cut)
+
+
+def test_the_evaluator_names_a_run_folder_missing_its_hydra_files(tmp_path):
+    from benchmarl_mates.evaluate import run_overrides
+
+    folder = tmp_path / "run" / "experiment"
+    (tmp_path / "run" / ".hydra").mkdir(parents=True)
+    folder.mkdir()
+    (tmp_path / "run" / ".hydra" / "overrides.yaml").write_text("- algorithm=ippo\n")
+    with pytest.raises(FileNotFoundError, match=r"\.hydra lacks hydra.yaml \(Hydra writes it beside "
+                                                r"overrides.yaml\): restore them"):
+        run_overrides(folder)
+
+
+@pytest.mark.parametrize("extra,message,cannot", [
+    ([], r"experiment.loggers=\['csv', 'wandb'\]: wandb is not installed, so BenchMARL's logger stops the run: set "
+         r"experiment.loggers=\[csv\] .*or experiment=mates", lambda: __import__("importlib").util.find_spec("wandb") is None),
+    (["experiment.loggers=[csv]"], r"experiment.render=true: torchvision .* has no io.write_video, which BenchMARL's video "
+                                   r"logging calls at the first evaluation: set experiment.render=false, or experiment=mates",
+     lambda: not hasattr(__import__("torchvision.io").io, "write_video")),
+])
+def test_benchmarls_own_defaults_that_cannot_run_here_are_refused_before_training(tmp_path, untouched, extra, message, cannot):
+    """README's Classic MARL row on BenchMARL's experiment defaults, in the pinned environment."""
+    if not cannot():
+        pytest.skip("this environment can run it")
+    overrides = [o for o in ci_overrides(tmp_path, "layers/mlp") if not o.startswith("experiment=")]
+    with pytest.raises(ValueError, match=message):
+        experiment_from_overrides([*overrides, "experiment=base_experiment", *extra])
+
+
+def test_an_empty_cache_variable_is_refused_not_read_as_the_working_folder(tmp_path, monkeypatch):
+    monkeypatch.setenv("BENCHMARL_MATES_CACHE", "")
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(OSError, match=r"BENCHMARL_MATES_CACHE is set but empty, which would put the cache in the folder each "
+                                      r"run starts in: unset it"):
+        experiment_from_overrides(ci_overrides(tmp_path))
+    assert _checkpoints_under(tmp_path) == []

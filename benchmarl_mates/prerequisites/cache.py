@@ -31,8 +31,13 @@ WAIT_POLL_S = 10
 
 
 def default_cache_dir() -> Path:
-    """``$BENCHMARL_MATES_CACHE`` or ``~/.cache/benchmarl_mates``."""
-    return Path(os.environ.get(CACHE_VARIABLE, "~/.cache/benchmarl_mates")).expanduser()
+    """``$BENCHMARL_MATES_CACHE`` or ``~/.cache/benchmarl_mates``; the variable set empty is
+    refused (it would put the cache in whatever folder a run starts in)."""
+    value = os.environ.get(CACHE_VARIABLE, "~/.cache/benchmarl_mates")
+    if not value.strip():
+        raise OSError(f"{CACHE_VARIABLE} is set but empty, which would put the cache in the folder each run starts "
+                      f"in: unset it (the default ~/.cache/benchmarl_mates) or set it to a folder.")
+    return Path(value).expanduser()
 
 
 class _ByteCounter(io.RawIOBase):

@@ -12,14 +12,14 @@ solo view if it masks N_i, and the solo checkpoint if it loads one and has none:
 checked against this run. The random state is restored afterwards, so the models are
 initialised the same whether the solo phase trained or came from the cache. The
 expert-guided baselines' own inputs follow (PegMARL's demonstrations, as
-``experiment.demonstrations``; R2BC's expert). The checkpoints the run built on are written
-to ``<experiment folder>/prerequisites.json`` and kept as ``experiment.prerequisites``; the
-task's metric callbacks are attached.
+``experiment.demonstrations``; R2BC's expert). Every input the run built on (the checkpoints,
+an outside network) is written with its digest to ``<experiment folder>/prerequisites.json``
+(``prerequisites/record.py``); the checkpoints' paths are kept as ``experiment.prerequisites``;
+the task's metric callbacks are attached.
 """
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple
 
@@ -27,26 +27,26 @@ from benchmarl.algorithms import algorithm_config_registry
 from benchmarl.models import MlpConfig
 
 from benchmarl_mates.algorithms.common import MATES_CONFIGS, MatesAlgorithm
+from benchmarl_mates.algorithms.option_scope import check_scopes, RunFacts
 from benchmarl_mates.algorithms.pegmarl import PegMarl, PegMarlSettings
 from benchmarl_mates.algorithms.r2bc import R2bc, R2bcSettings
-from benchmarl_mates.atomic_write import write_text_atomically
-from benchmarl_mates.losses import CENTRALISED_CRITIC, DESCRIPTIONS, NO_CRITIC
+from benchmarl_mates.losses import CENTRALISED_CRITIC, DESCRIPTIONS
 from benchmarl_mates.models.external_network import EXTERNAL
 from benchmarl_mates.models.roles import SoloBackedConfig
 from benchmarl_mates.option_checks import check_algorithm, check_experiment, check_option, settings_from, trained_frames
 from benchmarl_mates.prerequisites.demonstrations import Demonstrations
+from benchmarl_mates.prerequisites.record import checkpoint_record, outside_network_record, write_prerequisites
 from benchmarl_mates.prerequisites.run import algorithm_fields, algorithm_name, PrerequisiteRun, spec_shapes
 from benchmarl_mates.prerequisites.settings import configured_run, preserved_random_state, resolve_checkpoint, RunSettings
 from benchmarl_mates.prerequisites.solo import solo_phase
 from benchmarl_mates.tasks.counterpart import check_counterpart
-from benchmarl_mates.tasks.neighbours import check_mask_in_counterpart, neighbour_mask
+from benchmarl_mates.tasks.neighbours import (
+    check_mask_in_counterpart, check_team_episodes, counterpart_envs, neighbour_mask,
+)
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import check_algorithm_task, PROFILES, profile_of, SHIPPED_TASKS
 from benchmarl_mates.tasks.solo_view import read_solo_view
 
-
-#: in each experiment folder: the prerequisite checkpoints (solo, expert) the run used
-PREREQUISITES_FILE = "prerequisites.json"
 
 
 def check_restored_run(experiment) -> None:
@@ -90,20 +90,22 @@ def plain_algorithm_config(experiment, algorithm: str):
 class PrerequisiteStep:
     """The step of a MATES algorithm config (see the module docstring); ``run()`` does it."""
 
+    #: whether the step reads the solo phase beyond the models' solo networks (PegMARL's demonstrations)
+    reads_solo_phase = False
+
     def __init__(self, config, experiment):
         self.config, self.experiment = config, experiment
         self.algorithm = config.associated_class()
         self.description = self.algorithm.description
         self.prerequisites: Dict[str, str] = {}
+        self.records: Dict[str, Dict] = {}
 
     def run(self) -> None:
         self.check_options()
         name = task_name(self.experiment.task)
         check_algorithm_task(algorithm_name(self.config), name)
-        if self.description.critic == NO_CRITIC and getattr(self.experiment.model_config, "train_head", False):
-            print(f"[benchmarl-mates] model.train_head=true under {algorithm_name(self.config)}: "
-                  "the policy is the Q-network, so its last layer, the single-agent policy's own, trains: partial "
-                  "fine-tuning of the solo policy, not MATES (whose solo policy stays frozen)", flush=True)
+        if name in PROFILES and name not in SHIPPED_TASKS:  # the shipped tasks are tested
+            self.check_plugin(name)
         self.prepare_models(name)
         self.prepare_own(name)
         self.experiment.prerequisites = dict(self.prerequisites)
@@ -123,6 +125,8 @@ class PrerequisiteStep:
         check_restored_run(experiment)
         self.solo = settings_from("solo", RunSettings, self.config.solo)
         trained_frames(experiment.config, self.config.on_policy())
+        check_scopes(RunFacts(algorithm_name(self.config), self.description, self.config, experiment,
+                              reads_solo=bool(self.solo_backed()) or self.reads_solo_phase))
 
     def prepare_own(self, task: str) -> None:
         """What a baseline needs beyond the solo network (none here)."""
@@ -140,10 +144,10 @@ class PrerequisiteStep:
             raise ValueError(f"solo.policy={self.solo.policy}: the policy of this method ({type(actor).__name__}) "
                              "holds no solo network to take it; use a method that does (model=mates, mates_nh, solo, "
                              "solo_visible, finetune).")
-        actor.backbone = {"name": EXTERNAL, "source": self.solo.policy, "setting": "solo.policy"}
+        actor.backbone = self.outside_network("solo.policy", self.solo.policy)
         if isinstance(critic, SoloBackedConfig):
             if self.solo.critic:
-                critic.backbone = {"name": EXTERNAL, "source": self.solo.critic, "setting": "solo.critic"}
+                critic.backbone = self.outside_network("solo.critic", self.solo.critic)
                 return
             self.experiment.critic_model_config = MlpConfig.get_from_yaml()
             print(f"[benchmarl-mates] solo.policy={self.solo.policy} came without a critic (solo.critic unset): the "
@@ -153,6 +157,12 @@ class PrerequisiteStep:
                      else "none: the policy is the Q-network")
             raise ValueError(f"solo.critic={self.solo.critic}: under this algorithm the critic is {which}, so no "
                              "solo critic is read; drop solo.critic.")
+
+    def outside_network(self, setting: str, source: str) -> Dict[str, str]:
+        """The backbone of an outside network (a file by its absolute path), recorded."""
+        record = outside_network_record(source, setting)
+        self.write_record(setting, record)
+        return {"name": EXTERNAL, "source": record["source"], "setting": setting}
 
     def prepare_models(self, task: str) -> None:
         if self.solo.policy:
@@ -207,10 +217,27 @@ class PrerequisiteStep:
         for group in experiment.group_map:
             if (group, "observation") in experiment.observation_spec.keys(True, True):
                 shape = experiment.observation_spec[group, "observation"].shape[1:]
+                neighbour_mask(profile, experiment.task.config, shape, f"{task} ({group}/observation)")
+
+    def check_plugin(self, task: str) -> None:
+        """What the check command checks of a plugin's task, before anything trains: its N_i
+        mask over whole counterpart and team episodes (where a model holds the solo network,
+        which the counterpart trains), its metrics as a run reads them."""
+        profile, experiment = profile_of(task), self.experiment
+        with preserved_random_state():
+            for group in experiment.group_map:
+                if (group, "observation") not in experiment.observation_spec.keys(True, True):
+                    continue
+                shape = experiment.observation_spec[group, "observation"].shape[1:]
                 where = f"{task} ({group}/observation)"
-                mask = neighbour_mask(profile, experiment.task.config, shape, where)
-                if task not in SHIPPED_TASKS:  # a plugin's mask, over whole counterpart episodes (the shipped are tested)
-                    check_mask_in_counterpart(experiment.task, group, shape, mask, where, experiment.continuous_actions)
+                mask = alone = None
+                if profile.neighbours is not None and self.solo_backed():
+                    mask = neighbour_mask(profile, experiment.task.config, shape, where)
+                    alone = check_mask_in_counterpart(experiment.task, group, shape, mask, where,
+                                                      experiment.continuous_actions,
+                                                      envs=counterpart_envs(len(experiment.group_map[group])))
+                check_team_episodes(experiment.task, profile, group, shape, mask, alone, where,
+                                    experiment.continuous_actions)
 
     def solo_view(self, task: str) -> Dict:
         """Where N_i is in the observation and what the task's single-agent counterpart
@@ -224,11 +251,15 @@ class PrerequisiteStep:
         return {"key": key, **view}
 
     def record_prerequisite(self, kind: str, checkpoint: str) -> None:
-        """Writes ``{kind: checkpoint}`` (all so far) to ``<experiment folder>/prerequisites.json``
-        (atomically): what ``benchmarl_mates.evaluate`` passes back as ``<kind>.checkpoint``."""
+        """Records the ``kind`` checkpoint (its path, digest and frames): what
+        ``benchmarl_mates.evaluate`` passes back as ``<kind>.checkpoint``, and compares."""
         self.prerequisites[kind] = str(Path(checkpoint).expanduser().resolve())
-        path = Path(self.experiment.folder_name) / PREREQUISITES_FILE
-        write_text_atomically(path, json.dumps(self.prerequisites, indent=1))
+        self.write_record(kind, checkpoint_record(checkpoint))
+
+    def write_record(self, name: str, record: Dict) -> None:
+        """Adds ``record`` to ``<experiment folder>/prerequisites.json`` (all so far, atomically)."""
+        self.records[name] = record
+        write_prerequisites(self.experiment.folder_name, self.records)
 
     def solo_checkpoint(self, task: str, narrower_observation: bool = False, given: Optional[str] = None,
                         given_as: Optional[str] = None) -> str:
@@ -296,6 +327,8 @@ class PrerequisiteStep:
 class PegMarlStep(PrerequisiteStep):
     """PegMARL's step: its settings first, then the solo policy's demonstrations (saved
     beside the solo phase's cache entry, ``prerequisites/demonstrations.py``)."""
+
+    reads_solo_phase = True
 
     def check_options(self) -> None:
         self.settings = settings_from("pegmarl", PegMarlSettings, self.config.pegmarl)  # before the solo phase

@@ -31,6 +31,7 @@ from omegaconf import OmegaConf
 
 from benchmarl_mates.intervals import iqm_ci95, mean_ci95
 from benchmarl_mates.methods import CLASSIC_VMAS, METHODS
+from benchmarl_mates.prerequisites.record import PREREQUISITES_FILE
 from benchmarl_mates.reproduce.job import read_status
 from benchmarl_mates.reproduce.lane import COMMITTED_FILE, solo_run_record
 from benchmarl_mates.tasks.registry import profile_of
@@ -88,6 +89,9 @@ class Run:
         self.budget = f", {int(frames):,} frames" if frames else ""
         if str(overrides.get(ACTIONS, "true")).lower() == "false":
             self.budget += ", discrete actions"
+        #: the task settings it was launched with; those that differ between runs of a cell name it (finished_runs)
+        self.task_settings = {k: overrides[k] for k in sorted(overrides) if k.startswith("task.")}
+        self.settings_named = ""
         # a run committed by reproduce/lane.sh carries its experiment's json files and the
         # record of its solo phase (committed.json); a run folder on disk points at them
         self.committed = _read_json(folder / COMMITTED_FILE)
@@ -95,7 +99,7 @@ class Run:
 
     @property
     def cell(self) -> str:
-        return f"{self.algorithm.upper()} {self.task}{self.budget}"
+        return f"{self.algorithm.upper()} {self.task}{self.budget}{self.settings_named}"
 
     def solo_frames(self) -> int:
         """Frames of the solo phase this run transferred (0 if none)."""
@@ -108,15 +112,23 @@ class Run:
         return [(step["step_count"], step[metric]) for step in evaluation_steps(self.experiment) if metric in step]
 
 
-def _read_json(path: Path) -> Dict[str, Any]:
-    return json.loads(path.read_text()) if path.is_file() else {}
+def _read_json(path: Path, missing: Any = None) -> Dict[str, Any]:
+    """The json file ``path`` (``missing`` where absent, ``{}`` by default); an unreadable one
+    is named, with the fix."""
+    if not path.is_file():
+        return {} if missing is None else missing
+    try:
+        return json.loads(path.read_text())
+    except ValueError as error:
+        raise ValueError(f"{path} cannot be read ({error}): it was cut or changed by hand; run the run's step "
+                         "again (its job skips what is done and redoes this) or restore the file.") from None
 
 
 def evaluation_steps(experiment: Path) -> List[Dict[str, Any]]:
     """The evaluations in the marl-eval json of a BenchMARL experiment folder
     (``experiment.create_json``), in frame order: ``{step_count, return, <metric>: [...]}``."""
-    (log,) = [p for p in experiment.glob("*.json") if p.name != "prerequisites.json"]
-    data = json.loads(log.read_text())
+    (log,) = [p for p in experiment.glob("*.json") if p.name != PREREQUISITES_FILE]
+    data = _read_json(log)
     (seed_data,) = [s for env in data.values() for task in env.values() for algo in task.values() for s in algo.values()]
     return sorted((v for k, v in seed_data.items() if k.startswith("step_")), key=lambda v: v["step_count"])
 
@@ -131,7 +143,22 @@ def finished_runs(runs: Path, figure: str) -> List[Run]:
         run = Run(folder)
         if run.base_method in FIGURE_METHODS[figure]:
             found.append(run)
+    name_differing_settings(found)
     return found
+
+
+def name_differing_settings(runs: List[Run]) -> None:
+    """Names each run's cell with the ``task.*`` settings that differ between the runs of its
+    cell (a training team of 3 and one of 5 are two cells, never one pooled curve); settings
+    all its runs share name nothing."""
+    cells: Dict[str, List[Run]] = defaultdict(list)
+    for run in runs:
+        cells[run.cell].append(run)
+    for members in cells.values():
+        keys = {k for run in members for k in run.task_settings}
+        differing = sorted(k for k in keys if len({run.task_settings.get(k) for run in members}) > 1)
+        for run in members:
+            run.settings_named = "".join(f", {k}={run.task_settings.get(k, 'default')}" for k in differing)
 
 
 def _plot(out: Path, title: str, panels: Dict[Tuple[str, str], Dict[str, List[Tuple[float, float, float]]]],
@@ -262,7 +289,7 @@ def team_size_curves(runs: List[Run], out: Path, figure: str) -> List[list]:
         lambda: defaultdict(lambda: defaultdict(list)))
     raw = []
     for run in runs:
-        results = json.loads((run.folder / "team_sizes.json").read_text())
+        results = _read_json(run.folder / "team_sizes.json")
         for size, row in results["metrics"].items():
             for metric, stats in row.items():
                 pooled[(run.cell, run.method, metric)][int(size)][run.seed] += stats["values"]

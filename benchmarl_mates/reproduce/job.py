@@ -42,7 +42,7 @@ import hydra
 import torch
 from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from benchmarl.experiment.callback import Callback
 
@@ -69,6 +69,27 @@ from benchmarl_mates.tasks.registry import profile_of
 
 STATUS_FILE = "status.json"
 TEAM_SIZES_FIGURES = ("fig3", "fig4")
+#: ``reproduce.*`` (conf/reproduce.yaml): each option's rule (``option_checks``); ``team_sizes`` null or counts
+REPRODUCE_RULES = {"figure": ("fig2", *TEAM_SIZES_FIGURES), "out": "text", "scale": "text", "threads": "count",
+                   "checkpoint_frames": "frames", "episodes": "count"}
+
+
+def check_reproduce(node: Any) -> None:
+    """Refuses a ``reproduce.*`` option this job does not have, or a value it cannot mean, before
+    any step runs (a finished step is never marked undone for a value that is refused)."""
+    unknown = sorted(set(node) - {*REPRODUCE_RULES, "team_sizes"})
+    if unknown:
+        raise ValueError(f"reproduce has no option {', '.join(unknown)}: its options are "
+                         f"{', '.join([*REPRODUCE_RULES, 'team_sizes'])} (conf/reproduce.yaml); fix its spelling or drop it.")
+    for name, rule in REPRODUCE_RULES.items():
+        check_option(f"reproduce.{name}", node[name], rule)
+    sizes = node["team_sizes"]
+    if sizes is not None:
+        sizes = list(sizes)
+        if not sizes or not all(isinstance(n, int) and not isinstance(n, bool) and n >= 1 for n in sizes) \
+                or len(set(sizes)) != len(sizes):
+            raise ValueError(f"reproduce.team_sizes={sizes}: must be distinct whole numbers >= 1 (or null: the task's); "
+                             "e.g. reproduce.team_sizes=[2,4,8].")
 
 
 LOCK_FILE = ".lock"
@@ -337,6 +358,10 @@ def run_steps(cfg: DictConfig, folder: Path) -> bool:
 
 @hydra.main(version_base=None, config_path="pkg://benchmarl.conf", config_name="reproduce")
 def job(cfg: DictConfig) -> None:
+    try:
+        check_reproduce(OmegaConf.to_container(cfg.reproduce, resolve=True))
+    except ValueError as error:
+        raise SystemExit(f"[reproduce] {error}") from None
     torch.set_num_threads(int(cfg.reproduce.threads))
     folder = Path(HydraConfig.get().runtime.output_dir)
     print(f"[reproduce] {folder}", flush=True)

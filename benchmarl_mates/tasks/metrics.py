@@ -8,7 +8,8 @@ arithmetic stays on the rollout's device.
 """
 from __future__ import annotations
 
-from typing import Any, Callable, Dict, List
+import math
+from typing import Any, Callable, Dict, List, Sequence
 
 import torch
 from tensordict import TensorDictBase
@@ -23,6 +24,37 @@ def first_episode(rollout: TensorDictBase) -> TensorDictBase:
     done = rollout["next", "done"].reshape(rollout.batch_size[0], -1).any(-1)
     ends = done.nonzero()
     return rollout[: int(ends[0, 0]) + 1] if ends.numel() else rollout
+
+
+def check_metric_table(table: Any, headline: str, lower_is_better: Sequence[str]) -> Dict[str, float]:
+    """One episode's metric table (what ``TaskProfile.episode_metrics`` returned) as floats,
+    refused with a ``ValueError`` naming the profile field unless it is a dict of finite scalar
+    tensors holding the ``headline`` and every name of ``lower_is_better``."""
+    if not isinstance(table, dict) or headline not in table:
+        names = sorted(table) if isinstance(table, dict) else type(table).__name__
+        raise ValueError(f"TaskProfile.episode_metrics gave {names}, without the headline "
+                         f"'{headline}' (TaskProfile.headline): return a dict holding it.")
+    unknown = sorted(set(lower_is_better) - set(table))
+    if unknown:
+        raise ValueError(f"TaskProfile.lower_is_better names {unknown}, which episode_metrics does not give "
+                         f"(it gives {sorted(table)}): list only metrics it returns.")
+    for name, value in table.items():
+        if not isinstance(value, torch.Tensor) or value.numel() != 1 or not math.isfinite(float(value)):
+            raise ValueError(f"TaskProfile.episode_metrics' '{name}' is {value!r}: each metric must be a "
+                             "finite scalar tensor of the episode (it gets the episode's rollout, BenchMARL's "
+                             "keys, and the task config).")
+    return {name: float(value) for name, value in table.items()}
+
+
+def random_episode_metrics(rollout: TensorDictBase, metrics: EpisodeMetrics, config: Dict[str, Any], headline: str,
+                           lower_is_better: Sequence[str]) -> Dict[str, float]:
+    """The metrics of each env's first episode of ``rollout`` ``(envs, steps)``, each table
+    checked (:func:`check_metric_table`), averaged over the envs."""
+    values: Dict[str, List[float]] = {}
+    for episode in rollout.unbind(0):
+        for name, value in check_metric_table(metrics(first_episode(episode), config), headline, lower_is_better).items():
+            values.setdefault(name, []).append(value)
+    return {name: sum(v) / len(v) for name, v in values.items()}
 
 
 def contacts(positions: torch.Tensor, distance: float) -> torch.Tensor:

@@ -6,18 +6,21 @@ would read nothing of its own), constant in the single-agent counterpart over wh
 """
 from __future__ import annotations
 
-from typing import Any, Dict, List, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import torch
 from torchrl.envs import EnvBase
 
 from benchmarl_mates.tasks.counterpart import counterpart_task
+from benchmarl_mates.tasks.metrics import random_episode_metrics
 from benchmarl_mates.tasks.profile import TaskProfile
 
 #: a random rollout's length for the checks: the task's episode, at most this many steps
 MAX_CHECK_STEPS = 500
 #: environments rolled out side by side for the checks
 CHECK_ENVS = 2
+#: agents of a team env whose episodes the counterpart's environments match (counterpart_envs)
+MAX_MATCHED_AGENTS = 16
 
 
 def neighbour_mask(profile: TaskProfile, config: Dict[str, Any], shape: Sequence[int], where: str) -> torch.Tensor:
@@ -96,13 +99,20 @@ def index_ranges(mask: torch.Tensor) -> List[str]:
     return ranges
 
 
+def counterpart_envs(team: int) -> int:
+    """Counterpart environments that see as many agent-episodes as :data:`CHECK_ENVS` team
+    ones of ``team`` agents (at most :data:`MAX_MATCHED_AGENTS` per team env): a feature that
+    moves in the team but not alone then does so for what the team adds, not for more samples."""
+    return CHECK_ENVS * max(1, min(int(team), MAX_MATCHED_AGENTS))
+
+
 def check_mask_in_counterpart(task, group: str, shape: Sequence[int], mask: torch.Tensor, where: str,
-                              continuous_actions: bool) -> torch.Tensor:
+                              continuous_actions: bool, envs: int = CHECK_ENVS) -> torch.Tensor:
     """:func:`check_constant_in_counterpart` on whole episodes of the built ``task``'s
-    counterpart (random actions, :data:`CHECK_ENVS` environments); its observations
-    ``(samples, *shape)`` are returned."""
+    counterpart (random actions, ``envs`` environments); its observations ``(samples,
+    *shape)`` are returned."""
     counterpart = counterpart_task(task)
-    env = counterpart.get_env_fun(num_envs=CHECK_ENVS, continuous_actions=continuous_actions, seed=0, device="cpu")()
+    env = counterpart.get_env_fun(num_envs=envs, continuous_actions=continuous_actions, seed=0, device="cpu")()
     try:
         steps = check_steps(counterpart.max_steps(env))
         seen = observed(env, (group, "observation"), shape, steps)
@@ -110,3 +120,50 @@ def check_mask_in_counterpart(task, group: str, shape: Sequence[int], mask: torc
         env.close()
     check_constant_in_counterpart(seen, mask, where, steps)
     return seen
+
+
+def check_mask_in_team(alone: torch.Tensor, team: torch.Tensor, mask: torch.Tensor, where: str, steps: int) -> List[str]:
+    """Refuses an N_i that never moves in the team's observations ``team`` (``(samples,
+    *shape)``; a team of one, or a mask where no other agent shows). Returns the notes: features
+    outside the mask with N_i's signature against the counterpart's ``alone`` (constant alone,
+    moving in the team: perhaps N_i left in o_i), and what could not be tested."""
+    # N_i's signature outside the mask (constant alone, moving in the team) is a note: on random episodes a
+    # task's own rare features show it as strongly (Discovery's target lidar: 6-44% of team trajectories moved)
+    signature = ~moved(alone) & moved(team) & ~mask
+    quiet = ~moved(team) & mask
+    if bool(quiet[mask].all()):
+        raise ValueError(f"{where}: N_i never changed in {CHECK_ENVS} team episodes of {steps} steps: the mask "
+                         "(TaskProfile.neighbours) is not where the task shows other agents, or they never come "
+                         "into view at this team size.")
+    notes = []
+    if signature.any():
+        notes.append(f"o_i features {', '.join(index_ranges(signature))} are constant in the counterpart's episodes and "
+                     "moved in the team's, as N_i's do: if they show other agents, add them to the N_i mask "
+                     "(TaskProfile.neighbours); random episodes cannot tell, a task's own rare features do the same")
+    still = ~moved(alone) & ~moved(team) & ~mask
+    if still.any():
+        notes.append(f"o_i features {', '.join(index_ranges(still))} never moved, alone or in the team, so they "
+                     "were not tested for belonging to N_i")
+    if quiet.any():
+        notes.append(f"N_i features {', '.join(index_ranges(quiet))} never changed in the team's episodes")
+    return notes
+
+
+def check_team_episodes(task, profile: TaskProfile, group: str, shape: Sequence[int], mask: Optional[torch.Tensor],
+                        alone: Optional[torch.Tensor], where: str, continuous_actions: bool) -> None:
+    """What a run checks of a plugin's team (as the check command does): on whole team
+    episodes of the built ``task`` (random actions, :data:`CHECK_ENVS` environments), the mask
+    against N_i's signature (:func:`check_mask_in_team`, with the counterpart's ``alone``; no
+    mask: not checked), and the profile's episode metrics as a run reads them
+    (``tasks.metrics.check_metric_table``)."""
+    env = task.get_env_fun(num_envs=CHECK_ENVS, continuous_actions=continuous_actions, seed=0, device="cpu")()
+    try:
+        steps = check_steps(task.max_steps(env))
+        rollout = env.rollout(steps, break_when_any_done=False)
+    finally:
+        env.close()
+    key = (group, "observation")
+    team = torch.cat([rollout.get(key), rollout.get(("next", *key))], dim=0).reshape(-1, *shape)
+    if mask is not None:
+        check_mask_in_team(alone, team, mask, where, steps)
+    random_episode_metrics(rollout, profile.episode_metrics, task.config, profile.headline, profile.lower_is_better)

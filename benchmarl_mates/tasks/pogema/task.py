@@ -139,7 +139,16 @@ PAPER_WINDOW = 11
 
 
 def check_lifelong(config: Dict[str, Any]) -> None:
-    """One line on a window wider than the map: valid, but every observation grows with it."""
+    """A ``map_name`` pogema does not hold is refused (pogema would draw a random map without a
+    word); one line on a window wider than the map: valid, but every observation grows with it."""
+    from pogema.grid_registry import in_registry
+
+    name = config.get("map_name")
+    if name is not None and not in_registry(name):
+        raise ValueError(
+            f"task.map_name={name}: pogema's grid registry holds no map of that name, so pogema would draw a random "
+            f"map instead, without a word: register it first (pogema.grid_registry.RegisteredGrid(name=..., "
+            "grid_str=...)), or leave task.map_name unset for a random task.size x task.size map of task.density.")
     window = 2 * config["obs_radius"] + 1
     if config.get("map_name") is None and window > config["size"]:
         print(
