@@ -214,13 +214,28 @@ def test_each_learning_rate_setting_reaches_the_tensors_it_names(tmp_path, algor
 
 
 def test_the_critic_warm_up_holds_the_actor_under_a_centralised_critic(tmp_path):
-    experiment = _build(tmp_path, "mappo", "mates", "algorithm.critic_warmup_frames=100000")
+    """Warm-up of the first of two batches (600 of 1,200 frames): the actor is held through the
+    first batch's updates while the critic trains, and trains in the second."""
+    from benchmarl.experiment.callback import Callback
+
+    experiment = _build(tmp_path, "mappo", "mates", "algorithm.critic_warmup_frames=600")
     loss = experiment.losses["agents"]
     actor = {n: p.detach().clone() for n, p in _policy(loss, "mappo").items() if p.requires_grad}
     critic = {n: p.detach().clone() for n, p in loss.critic_network_params.flatten_keys(".").items()}
+    seen = {}
+
+    class AfterEachBatch(Callback):
+        def on_train_end(self, training_td, group):
+            policy, value = _policy(loss, "mappo"), loss.critic_network_params.flatten_keys(".")
+            seen[experiment.total_frames] = (all(torch.equal(policy[n], p) for n, p in actor.items()),
+                                             any(not torch.equal(value[n], p) for n, p in critic.items()))
+
+    watcher = AfterEachBatch()
+    watcher.experiment = experiment
+    experiment.callbacks = [*experiment.callbacks, watcher]
     experiment.run()
-    assert all(torch.equal(p, actor[n]) for n, p in _policy(loss, "mappo").items() if n in actor)
-    assert any(not torch.equal(p, critic[n]) for n, p in loss.critic_network_params.flatten_keys(".").items())
+    assert seen[600] == (True, True)  # held; the critic trained
+    assert seen[1200][0] is False  # past the warm-up the actor trains
 
 
 @pytest.mark.parametrize("method", ["pegmarl", "r2bc"])

@@ -152,7 +152,6 @@ BAD_OVERRIDES = {
     # options where they mean nothing, or at values that switch learning off (algorithms/option_scope.py)
     "a warm-up under an algorithm without one": (["+algorithm.critic_warmup_frames=600"], r"algorithm.critic_warmup_frames=600: ippo has no such option: it means something only under ISAC, MAPPO, MASAC and MADDPG.*Drop it\."),
     "a warm-up as long as the run": (["algorithm=mappo", "algorithm.critic_warmup_frames=1000000"], r"algorithm.critic_warmup_frames=1000000 holds the actor \(and SAC's temperature\) for the whole run of 1,200 frames: the policy would never train"),
-    "a critic that never trains": (["algorithm=mappo", "algorithm.critic_coef=0"], r"algorithm.critic_coef=0.0 weights the critic's loss by 0: the critic never trains.*Set it > 0"),
     "the actor's last layer trained under IPPO": (["model.train_head=true"], r"model.train_head=true: it means something only under IQL, VDN and QMIX, whose policy is the Q-network \(an actor's last layer is the single-agent policy's own, which stays frozen; MATES' value head is the critic's: critic_model.train_head\), not under ippo"),
     "a POGEMA map too small": (["task=pogema/lifelong", "task.size=2"], r"pogema cannot place 64 agents .*task.size=2, task.density=0.3.*use a larger task.size"),
     # task fields: checked like the package's options, the example their default
@@ -1209,7 +1208,7 @@ def test_the_evaluator_takes_an_outside_policy_by_its_recorded_content(tmp_path,
 def test_a_solo_setting_for_a_method_without_a_solo_network_is_said_not_read(tmp_path, untouched, capsys):
     """A scale or sweep may set solo.* for every method: where no solo network is read, one
     line says so (and nothing trains for it)."""
-    experiment_from_overrides(ci_overrides(tmp_path, "layers/mlp", "vmas/navigation", "solo.select=best"))
+    experiment_from_overrides(ci_overrides(tmp_path, "adapter_only", "vmas/navigation", "solo.select=best"))
     assert "solo (select=best): this method holds no solo network, so no solo setting is read" in capsys.readouterr().out
 
 
@@ -1320,3 +1319,12 @@ def test_an_empty_cache_variable_is_refused_not_read_as_the_working_folder(tmp_p
                                       r"run starts in: unset it"):
         experiment_from_overrides(ci_overrides(tmp_path))
     assert _checkpoints_under(tmp_path) == []
+
+
+def test_a_critic_weighted_by_zero_is_said_at_set_up(tmp_path, capsys):
+    """algorithm.critic_coef=0 stays allowed (a shared encoder's actor-only gradient is a thing
+    to study): the set-up says in one line that the critic never trains."""
+    experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", "algorithm=mappo",
+                                           "algorithm.critic_coef=0"))
+    assert ("algorithm.critic_coef=0.0 weights the critic's loss by 0: the critic never trains (its parameters, "
+            "counted below, get no gradient)") in capsys.readouterr().out

@@ -5,8 +5,9 @@ trains (:func:`check_scopes`), each refusal one line naming the option and the f
 An option set where it means nothing is refused (``+algorithm.critic_warmup_frames`` under
 IPPO, ``model.train_head=true`` on an actor), unless a run could set it for every method (a
 scale's ``solo.*``): then the set-up says in one line that it is not read. A value that
-switches learning off is refused (``algorithm.critic_coef=0``: the critic never trains; a
-warm-up as long as the run: the actor never trains). README's options table names every
+switches learning off is refused (a warm-up as long as the run: the actor never trains), or,
+where one could want it, said in one line (``algorithm.critic_coef=0``: the critic never
+trains, as a test of a shared encoder's actor-only gradient does). README's options table names every
 option of the table (``tests/test_option_scope.py``).
 """
 from __future__ import annotations
@@ -15,6 +16,9 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any, Callable, Dict, Optional
 
+from omegaconf import OmegaConf
+
+from benchmarl_mates.conf_dir import CONF_DIR
 from benchmarl_mates.losses import LossDescription, NO_CRITIC
 
 #: the settings nodes of the algorithm configs, with the methods that read them
@@ -62,8 +66,14 @@ def _field(name: str) -> Callable[[RunFacts], Any]:
 
 
 def _node(name: str) -> Callable[[RunFacts], Any]:
-    """The settings node's entries the user set (``None``: none)."""
-    return lambda facts: dict(getattr(facts.config, name, None) or {}) or None
+    """The settings node's entries the user set: those that differ from its shipped defaults
+    (``conf/<name>/default.yaml``; ``None``: none)."""
+    defaults = OmegaConf.to_container(OmegaConf.load(CONF_DIR / name / "default.yaml"))
+
+    def read(facts: RunFacts) -> Optional[Dict[str, Any]]:
+        node = dict(getattr(facts.config, name, None) or {})
+        return {k: v for k, v in node.items() if k not in defaults or v != defaults[k]} or None
+    return read
 
 
 def _warmup_off(value: Any, facts: RunFacts) -> Optional[str]:
@@ -73,10 +83,11 @@ def _warmup_off(value: Any, facts: RunFacts) -> Optional[str]:
     return None
 
 
-def _critic_coef_off(value: Any, facts: RunFacts) -> Optional[str]:
+def _critic_coef_said(value: Any, facts: RunFacts) -> Optional[str]:
     if value == 0:
-        return ("weights the critic's loss by 0: the critic never trains, and every advantage is read from a critic "
-                "that knows nothing. Set it > 0 (BenchMARL's default: 1.0).")
+        return (f"algorithm.critic_coef={value} weights the critic's loss by 0: the critic never trains (its "
+                "parameters, counted below, get no gradient) and every advantage is read from a critic that knows "
+                "nothing; BenchMARL's default is 1.0")
     return None
 
 
@@ -104,7 +115,7 @@ OPTION_SCOPES: Dict[str, OptionScope] = {
         off=_warmup_off),
     "algorithm.critic_coef": OptionScope(
         where="under IPPO and MAPPO (PPO's critic loss weight)",
-        read=_field("critic_coef"), applies=lambda facts: facts.has_field("critic_coef"), off=_critic_coef_off),
+        read=_field("critic_coef"), applies=lambda facts: facts.has_field("critic_coef"), said=_critic_coef_said),
     "algorithm.alpha_lr": OptionScope(
         where="under ISAC and MASAC, which learn SAC's entropy temperature",
         read=_field("alpha_lr"), applies=lambda facts: facts.has_field("alpha_lr")),

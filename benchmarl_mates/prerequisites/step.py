@@ -220,10 +220,14 @@ class PrerequisiteStep:
                 neighbour_mask(profile, experiment.task.config, shape, f"{task} ({group}/observation)")
 
     def check_plugin(self, task: str) -> None:
-        """What the check command checks of a plugin's task, before anything trains: its N_i
-        mask over whole counterpart and team episodes (where a model holds the solo network,
-        which the counterpart trains), its metrics as a run reads them."""
+        """What the check command checks of a plugin's task, before anything trains, in its
+        order: where a model holds the solo network (which the counterpart trains), the
+        counterpart against the paper's condition and the N_i mask over whole counterpart and
+        team episodes; its metrics as a run reads them."""
         profile, experiment = profile_of(task), self.experiment
+        if self.solo_backed():
+            check_counterpart(experiment.task, experiment.group_map, experiment.observation_spec,
+                              experiment.action_spec, experiment.continuous_actions)
         with preserved_random_state():
             for group in experiment.group_map:
                 if (group, "observation") not in experiment.observation_spec.keys(True, True):
