@@ -1328,3 +1328,54 @@ def test_a_critic_weighted_by_zero_is_said_at_set_up(tmp_path, capsys):
                                            "algorithm.critic_coef=0"))
     assert ("algorithm.critic_coef=0.0 weights the critic's loss by 0: the critic never trains (its parameters, "
             "counted below, get no gradient)") in capsys.readouterr().out
+
+
+def test_the_aggregate_marks_points_that_fewer_seeds_give_than_their_method_ran(tmp_path):
+    """Seed 0 evaluated at 2, 4 and 8 agents, seed 1 at 2 and 4: the 8-agent point is seed 0's
+    alone, listed under the table and in partial_points.txt, drawn hollow; the others are not."""
+    import json
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from benchmarl_mates.reproduce import aggregate as agg
+
+    def run(seed, sizes):
+        folder = tmp_path / "runs" / f"seed={seed}"
+        (folder / ".hydra").mkdir(parents=True)
+        (folder / ".hydra" / "overrides.yaml").write_text(f"- scale=ci\n- model=random\n- seed={seed}\n")
+        (folder / ".hydra" / "hydra.yaml").write_text(json.dumps({"hydra": {"runtime": {"choices": {
+            "algorithm": "ippo", "task": "vmas/navigation", "model": "random"}}}}))
+        (folder / ".hydra" / "config.yaml").write_text(json.dumps({"experiment": {"max_n_frames": 1200}}))
+        (folder / "experiment").mkdir()
+        (folder / "experiment" / "random.json").write_text(json.dumps({"vmas": {"navigation": {"random": {"seed": {
+            "step_0": {"step_count": 0, "return": [1.0], "steps_to_complete": [9.0]}}}}}}))
+        (folder / "status.json").write_text(json.dumps({"experiment": str(folder / "experiment"), "train_done": True,
+                                                       "team_sizes_done": True, "trained": False}))
+        (folder / "team_sizes.json").write_text(json.dumps({"metrics": {
+            str(n): {"steps_to_complete": {"values": [float(n + seed), float(n + seed + 1)]}} for n in sizes}}))
+
+    run(0, [2, 4, 8])
+    run(1, [2, 4])
+    drawn = []
+    real_plot = plt.Axes.plot
+
+    def watched(self, *args, **kwargs):
+        drawn.append((args, kwargs))
+        return real_plot(self, *args, **kwargs)
+
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(plt.Axes, "plot", watched)
+        table = agg.aggregate("fig4", tmp_path / "runs", tmp_path / "fig4").read_text()
+    expected = "IPPO vmas/navigation | Random policy | steps_to_complete | 8: seeds [0] of [0, 1]"
+    assert f"- {expected}" in table and "drawn hollow" in table
+    assert (tmp_path / "fig4" / "partial_points.txt").read_text() == expected + "\n"
+    hollow = [args for args, kwargs in drawn if kwargs.get("markerfacecolor") == "white"]
+    assert hollow == [((8,), (8.5,))]
+    # both seeds everywhere: nothing is listed, and a stale list is not left behind
+    (tmp_path / "runs" / "seed=1" / "team_sizes.json").write_text(json.dumps({"metrics": {
+        str(n): {"steps_to_complete": {"values": [float(n)]}} for n in (2, 4, 8)}}))
+    table = agg.aggregate("fig4", tmp_path / "runs", tmp_path / "fig4").read_text()
+    assert "fewer seeds" not in table and (tmp_path / "fig4" / "partial_points.txt").read_text() == ""

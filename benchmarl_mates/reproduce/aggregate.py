@@ -15,7 +15,9 @@ the paper reports; beside it the IQM with a 95% bootstrap interval stratified by
 (``benchmarl_mates.intervals``). Cells are (algorithm, task) as in the paper, one subplot
 each; a run trained for another number of frames than its scale's
 (``experiment.max_n_frames=``) is a cell of its own, named with its budget, as is every
-cell of a scale other than ``ci`` and ``mini`` (``scale=long``).
+cell of a scale other than ``ci`` and ``mini`` (``scale=long``). A point that fewer seeds
+give than its method ran (seeds evaluated at other team sizes) is drawn hollow and listed
+under the table and in ``partial_points.txt``.
 """
 from __future__ import annotations
 
@@ -161,6 +163,10 @@ def name_differing_settings(runs: List[Run]) -> None:
             run.settings_named = "".join(f", {k}={run.task_settings.get(k, 'default')}" for k in differing)
 
 
+#: the legend's entry of a point that fewer seeds give than its method ran
+HOLLOW = "fewer seeds than the method ran"
+
+
 def _plot(out: Path, title: str, panels: Dict[Tuple[str, str], Dict[str, List[Tuple[float, float, float]]]],
           xlabel: str, vlines: Dict[str, Optional[int]], flat: Dict[Tuple[str, str], Dict[str, float]],
           headlines: Sequence[str]):
@@ -190,8 +196,13 @@ def _plot(out: Path, title: str, panels: Dict[Tuple[str, str], Dict[str, List[Tu
                 axis.set_visible(False)  # the metric is not this cell's task's
                 continue
             for method, points in sorted(panels.get((metric, cell), {}).items()):
-                xs, means, cis = zip(*points)
-                axis.plot(xs, means, marker="o", markersize=3, label=method, color=colour[method])
+                xs, means, cis, partial = zip(*points)
+                axis.plot(xs, means, marker="o", markersize=3, label=method, color=colour[method],
+                          markevery=[i for i, p in enumerate(partial) if not p])
+                hollow = [(x, m) for x, m, p in zip(xs, means, partial) if p]  # fewer seeds than the method ran
+                if hollow:
+                    axis.plot(*zip(*hollow), linestyle="none", marker="o", markersize=5, markerfacecolor="white",
+                              color=colour[method], label=HOLLOW)
                 axis.fill_between(xs, [m - c for m, c in zip(means, cis)], [m + c for m, c in zip(means, cis)],
                                   color=colour[method], alpha=0.2)
             for method, value in sorted(flat.get((metric, cell), {}).items()):
@@ -206,6 +217,10 @@ def _plot(out: Path, title: str, panels: Dict[Tuple[str, str], Dict[str, List[Tu
     for axis in axes.flat:
         for handle, label in zip(*axis.get_legend_handles_labels()):
             entries.setdefault(label, handle)
+    if HOLLOW in entries:  # in grey, last: it is no method's
+        entries.pop(HOLLOW)
+        entries[HOLLOW] = matplotlib.lines.Line2D([], [], linestyle="none", marker="o", markersize=5,
+                                                  markerfacecolor="white", color="grey")
     figure.suptitle(title)
     figure.tight_layout(rect=(0, 0, 1 - legend_width / figure.get_figwidth(), 0.94))
     figure.legend(list(entries.values()), list(entries), loc="center right", fontsize=8, frameon=False)
@@ -228,6 +243,30 @@ def _write_csv(path: Path, header: List[str], rows: List[list]) -> None:
 
 #: the summary columns of curves.csv, team_sizes.csv and table.md, after the point's x
 SUMMARY = ["mean", "ci95", "iqm", "iqm_low", "iqm_high", "seeds", "n"]
+
+
+def partial_points(pooled: Dict[tuple, Dict[int, Dict[int, List[float]]]], runs: List[Run]) -> List[str]:
+    """Each point (``pooled[(cell, method, ...)][x][seed]``) that fewer seeds give than its
+    method ran in its cell (seeds evaluated at other team sizes, or a shorter run's
+    evaluations): one line, ``cell | method | ... | x: seeds [..] of [..]``. The figures
+    draw them hollow, so that a curve of mixed seed sets is not read as one."""
+    ran = _seeds_by_method(runs)
+    return [f"{' | '.join(map(str, key))} | {x:,}: seeds {sorted(by_seed)} of {sorted(ran[key[:2]])}"
+            for key, by_x in sorted(pooled.items()) for x, by_seed in sorted(by_x.items())
+            if set(by_seed) != ran[key[:2]]]
+
+
+def _points(by_x: Dict[int, Dict[int, List[float]]], seeds: set) -> List[Tuple[int, list, bool]]:
+    """``[(x, SUMMARY, partial)]`` in x's order; ``partial``: fewer seeds than ``seeds``."""
+    return [(x, _summary(by_seed), set(by_seed) != seeds) for x, by_seed in sorted(by_x.items())]
+
+
+def _seeds_by_method(runs: List[Run]) -> Dict[Tuple[str, str], set]:
+    """The seeds each method ran in each cell."""
+    seeds: Dict[Tuple[str, str], set] = defaultdict(set)
+    for run in runs:
+        seeds[(run.cell, run.method)].add(run.seed)
+    return seeds
 
 
 def _summary(by_seed: Dict[int, List[float]]) -> list:
@@ -255,10 +294,11 @@ def training_curves(runs: List[Run], out: Path) -> List[list]:
     flat: Dict[Tuple[str, str], Dict[str, float]] = defaultdict(dict)
     headlines = {r.cell: profile_of(r.task).headline for r in runs}
     rows = []
+    seeds = _seeds_by_method(runs)
     for (cell, method), by_frames in sorted(pooled.items()):
-        summaries = [(frames, _summary(by_seed)) for frames, by_seed in sorted(by_frames.items())]
-        rows += [[cell, method, headlines[cell], f, *summary] for f, summary in summaries]
-        points = [(f, summary[0], summary[1]) for f, summary in summaries]
+        summaries = _points(by_frames, seeds[(cell, method)])
+        rows += [[cell, method, headlines[cell], f, *summary] for f, summary, _ in summaries]
+        points = [(f, summary[0], summary[1], partial) for f, summary, partial in summaries]
         if len(points) == 1:  # trained nothing: one evaluation
             flat[(headlines[cell], cell)][method] = points[0][1]
         else:
@@ -278,7 +318,7 @@ def training_curves(runs: List[Run], out: Path) -> List[list]:
         _plot(out / "fig2_variants.png", "Tries and variants, during training (mean, 95% CI)",
               _split(panels, keep), xlabel, offsets, _split(flat, keep), list(headlines.values()))
     last = {(row[0], row[1]): row for row in rows}
-    return [last[key] for key in sorted(last)]
+    return [last[key] for key in sorted(last)], partial_points(pooled, runs)
 
 
 def team_size_curves(runs: List[Run], out: Path, figure: str) -> List[list]:
@@ -298,12 +338,13 @@ def team_size_curves(runs: List[Run], out: Path, figure: str) -> List[list]:
     headlines = {r.cell: profile_of(r.task).headline for r in runs}
     panels: Dict[Tuple[str, str], Dict[str, list]] = defaultdict(dict)
     rows, seed_rows = [], []
+    seeds = _seeds_by_method(runs)
     order = lambda key: (key[0], key[2] != headlines[key[0]], key[2], key[1])  # noqa: E731
     for (cell, method, metric) in sorted(pooled, key=order):
         by_size = sorted(pooled[(cell, method, metric)].items())
-        summaries = [(size, _summary(by_seed)) for size, by_seed in by_size]
-        panels[(metric, cell)][method] = [(size, summary[0], summary[1]) for size, summary in summaries]
-        rows += [[cell, method, metric, size, *summary] for size, summary in summaries]
+        summaries = _points(pooled[(cell, method, metric)], seeds[(cell, method)])
+        panels[(metric, cell)][method] = [(size, summary[0], summary[1], partial) for size, summary, partial in summaries]
+        rows += [[cell, method, metric, size, *summary] for size, summary, _ in summaries]
         seed_rows += [[cell, method, metric, size, seed, statistics.fmean(values), len(values)]
                       for size, by_seed in by_size for seed, values in sorted(by_seed.items())]
     _write_csv(out / "team_sizes.csv", ["cell", "method", "metric", "n_agents", *SUMMARY], rows)
@@ -317,7 +358,7 @@ def team_size_curves(runs: List[Run], out: Path, figure: str) -> List[list]:
         tried = {base[m] for m in tries}
         _plot(out / f"{figure}_variants.png", "Team sizes: tries and variants (mean, 95% CI)",
               _split(panels, lambda m: base[m] in tried), "agents", {}, {}, list(headlines.values()))
-    return rows
+    return rows, partial_points(pooled, runs)
 
 
 def last_attempt_only(status: Dict) -> bool:
@@ -392,15 +433,20 @@ def aggregate(figure: str, runs_folder: Path, out: Path) -> Path:
         raise FileNotFoundError(f"No finished {figure} runs under {runs_folder}: run reproduce/{figure}.sh first.")
     out.mkdir(parents=True, exist_ok=True)
     if figure == "fig2":
-        rows, x = training_curves(runs, out), "frames (incl. solo)"
+        (rows, partial), x = training_curves(runs, out), "frames (incl. solo)"
     else:
-        rows, x = team_size_curves(runs, out, figure), "agents"
+        (rows, partial), x = team_size_curves(runs, out, figure), "agents"
     seeds = sorted({r.seed for r in runs})
     lines = [f"{figure}: {len(runs)} runs, seeds {seeds}, from {runs_folder}",
              "", "mean ± 95% Student-t CI over seeds x episodes (the paper's); IQM [95% bootstrap CI stratified by seed]", "",
              f"| cell | method | metric | {x} | mean | 95% CI | IQM [95% CI] | seeds | n |", "|---" * 9 + "|"]
     lines += [f"| {c} | {m} | {k} | {x:,} | {mean:.3f} | {ci:.3f} | {iqm:.3f} [{low:.3f}, {high:.3f}] | {s} | {n} |"
               for c, m, k, x, mean, ci, iqm, low, high, s, n in rows]
+    if partial:
+        lines += ["", f"Points from fewer seeds than their method ran (drawn hollow in {figure}'s figures; "
+                  "partial_points.txt lists them):", ""]
+        lines += [f"- {line}" for line in partial]
+    (out / "partial_points.txt").write_text("".join(f"{line}\n" for line in partial))
     lines += objective_beside_metric(runs, out)
     lines += run_costs(runs, out)
     table = out / "table.md"
