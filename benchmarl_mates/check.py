@@ -34,7 +34,7 @@ from benchmarl_mates.tasks.counterpart import check_counterpart
 from benchmarl_mates.tasks.metrics import random_episode_metrics
 from benchmarl_mates.tasks.neighbours import (
     CHECK_ENVS, check_mask_in_counterpart, check_mask_in_team, check_steps, counterpart_envs, index_ranges,
-    neighbour_mask, observed,
+    neighbour_mask, observed, team_of_one,
 )
 from benchmarl_mates.tasks.profile import acts_continuous
 from benchmarl_mates.tasks.registry import profile_of
@@ -86,6 +86,10 @@ def run_checks(overrides: Sequence[str]) -> None:
     continuous = acts_continuous(task, algorithm_config, experiment_config.prefer_continuous_actions)
     _say(f"task={name} under algorithm={algorithm}: {'continuous' if continuous else 'discrete'} actions, "
          f"team of {task_config[profile.team_key]} (task.{profile.team_key})")
+    alone_line = team_of_one(task_config[profile.team_key])
+    if alone_line:
+        raise CheckFailed(f"task.{profile.team_key}={task_config[profile.team_key]}: {alone_line}; check the team you "
+                          f"train (task.{profile.team_key}=2 or more).")
     try:
         model_config_from_dict(profile.solo_network())
     except Exception as error:

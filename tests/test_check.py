@@ -40,7 +40,8 @@ def test_the_check_takes_the_runs_overrides(capsys):
     (["task=vmas/navigation"], lambda shape: (torch.arange(shape[-1]) < 2) | (torch.arange(shape[-1]) > 16),  # position only
      r"counterpart's N_i is not constant"),
     # the N_i tests look at N_i's features: alone, the agent lidar never changes
-    (["task=vmas/navigation", "task.n_agents=1"], None, r"problem: vmas/navigation \(agents/observation\): N_i never changed in 2 team episodes"),
+    (["task=vmas/navigation", "task.n_agents=1"], None, r"problem: task.n_agents=1: a team of one shows no other agent, so N_i "
+     r"\(TaskProfile.neighbours\) .* cannot be tested; check the team you train \(task.n_agents=2 or more\)\."),
     # what a run refuses, the check refuses
     (["task=vmas/navigation", "experiment.max_n_frames=0"], None, r"problem: experiment.max_n_frames=0: must be a whole number >= 1"),
     (["task=vmas/navigation", "model.lr=-1"], None, r"problem: model.lr=-1: must be a number > 0"),

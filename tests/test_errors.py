@@ -1,4 +1,5 @@
 """Bad input stops before any training, with an error that names the fix."""
+import re
 import shutil
 import sys
 
@@ -151,6 +152,9 @@ BAD_OVERRIDES = {
     "a seed numpy cannot take": (["seed=1099511627776"], r"seed=1099511627776: must be a whole number in \[0, 2\*\*32\)"),
     # options where they mean nothing, or at values that switch learning off (algorithms/option_scope.py)
     "a warm-up under an algorithm without one": (["+algorithm.critic_warmup_frames=600"], r"algorithm.critic_warmup_frames=600: ippo has no such option: it means something only under ISAC, MAPPO, MASAC and MADDPG.*Drop it\."),
+    # the warm-up holds whole batches (600 frames at experiment=ci): 599 held none, 601 to 1199 one
+    "a warm-up that is not whole batches": (["algorithm=mappo", "algorithm.critic_warmup_frames=599"], r"algorithm.critic_warmup_frames=599 is not a whole number of batches of 600 frames: .* it would hold 0 frames, not 599\. Set a multiple of 600 \(e\.g\. 600\)"),
+    "a warm-up a batch and a bit": (["algorithm=isac", "algorithm.critic_warmup_frames=1199"], r"algorithm.critic_warmup_frames=1,?199 is not a whole number of batches of 600 frames: .* it would hold 600 frames, not 1,199"),
     "a warm-up as long as the run": (["algorithm=mappo", "algorithm.critic_warmup_frames=1000000"], r"algorithm.critic_warmup_frames=1000000 holds the actor \(and SAC's temperature\) for the whole run of 1,200 frames: the policy would never train"),
     "the actor's last layer trained under IPPO": (["model.train_head=true"], r"model.train_head=true: it means something only under IQL, VDN and QMIX, whose policy is the Q-network \(an actor's last layer is the single-agent policy's own, which stays frozen; MATES' value head is the critic's: critic_model.train_head\), not under ippo"),
     "a POGEMA map too small": (["task=pogema/lifelong", "task.size=2"], r"pogema cannot place 64 agents .*task.size=2, task.density=0.3.*use a larger task.size"),
@@ -325,6 +329,21 @@ def _users_solo_run(tmp_path, *overrides, algorithm="ippo"):
     return checkpoint
 
 
+@pytest.mark.parametrize("as_plugin", [False, True])
+def test_mates_on_a_team_of_one_says_what_its_adapter_learns_from(tmp_path, monkeypatch, capsys, as_plugin):
+    """Allowed (MATES on the counterpart itself, a sanity run), and said in one line, for a
+    shipped task and a plugin's alike (whose team-episode N_i test it skips); the check
+    refuses it (tests/test_check.py): N_i cannot be tested without a team."""
+    from benchmarl_mates.prerequisites import step
+
+    if as_plugin:  # Navigation taken as not shipped: the run checks it as the check command does
+        monkeypatch.setattr(step, "SHIPPED_TASKS", frozenset())
+    experiment = experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", "task.n_agents=1"))
+    assert len(experiment.group_map["agents"]) == 1
+    assert ("group 'agents' has one agent: a team of one shows no other agent, so N_i (TaskProfile.neighbours) holds "
+            "only what the counterpart shows there: the adapter learns from o_i alone") in capsys.readouterr().out
+
+
 def test_a_solo_policy_of_another_action_type_names_the_setting(tmp_path):
     checkpoint = _users_solo_run(tmp_path, "experiment.prefer_continuous_actions=false")  # 9 logits
     with pytest.raises(CheckpointError, match=r"of the solo actor in .* is \(9, 256\): the checkpoint's network outputs 9 "
@@ -368,8 +387,17 @@ def _copy_of(trained_cache, tmp_path):
     return run
 
 
-@pytest.mark.parametrize("fault", ["corrupt record", "empty record", "truncated checkpoint", "record without checkpoint"])
-def test_a_faulty_cache_entry_is_reported_and_trained_again(tmp_path, trained_cache, capsys, fault):
+@pytest.mark.parametrize("fault,message", [
+    ("corrupt record", r"The solo cache entry's record .*run.json cannot be read \(UnicodeDecodeError\)"),
+    ("empty record", r"The solo cache entry's record .*run.json cannot be read \(JSONDecodeError\)"),
+    ("truncated checkpoint", r"checkpoint_1200.pt is not the file its record .*run.json was written with"),
+    ("record without checkpoint", r"checkpoint_1200.pt its record .*run.json names is gone"),
+])
+def test_a_faulty_cache_entry_is_refused_naming_it_and_solo_retrain_replaces_it(tmp_path, trained_cache, monkeypatch,
+                                                                                 fault, message):
+    """A cache entry is user data: damaged like this, or replaced under its name (below), it is
+    refused the same way, by its record and digest, naming the entry and the fix; nothing
+    is trained over it until the fix is asked for."""
     run = _copy_of(trained_cache, tmp_path)
     checkpoint = run.cached_checkpoint()
     record = run.folder / "run.json"
@@ -381,12 +409,18 @@ def test_a_faulty_cache_entry_is_reported_and_trained_again(tmp_path, trained_ca
         checkpoint.write_bytes(checkpoint.read_bytes()[:1000])
     else:
         checkpoint.unlink()
-    capsys.readouterr()
-    again = run.checkpoint()
-    printed = capsys.readouterr().out
-    assert str(run.folder) in printed and "again" in printed
-    assert "solo phase: ippo" in printed  # trained again
-    assert again.is_file() and run.cached_checkpoint() == again
+    before = _checkpoints_under(tmp_path / "cache")
+    monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(tmp_path / "cache"))
+    (tmp_path / "run").mkdir()
+    with pytest.raises(CheckpointError, match=message + rf".*The solo cache entry {re.escape(str(run.folder))} does not "
+                                              r"match this run or its own record: train it again with solo.retrain=true, "
+                                              r"or delete that folder\.") as error:
+        experiment_from_overrides(ci_overrides(tmp_path / "run", "mates"))
+    assert "solo.checkpoint" not in str(error.value)  # nothing of the user's was set: it speaks of the cache
+    assert _checkpoints_under(tmp_path / "cache") == before  # nothing trained over it
+    if fault == "truncated checkpoint":  # the fix it names works
+        experiment_from_overrides(ci_overrides(tmp_path / "run", "mates", "vmas/navigation", "solo.retrain=true"))
+        assert run.cached_checkpoint().is_file() and _checkpoints_under(tmp_path / "cache") != before
 
 
 def test_solo_retrain_forces_a_new_solo_phase(tmp_path, trained_cache, capsys):
@@ -668,16 +702,6 @@ def test_a_users_unreadable_checkpoint_is_told_to_point_elsewhere_not_to_delete_
     with pytest.raises(CheckpointError, match=r"(is not a readable checkpoint|cannot be read as plain tensors).*: point solo.checkpoint at a readable BenchMARL .*, or leave it unset") as error:
         experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.checkpoint={bad}"))
     assert "delete" not in str(error.value)
-
-
-def test_a_cached_checkpoint_gone_missing_speaks_of_the_cache(tmp_path, capsys):
-    run = solo_run(tmp_path, cache=tmp_path / "cache")
-    run.checkpoint().unlink()
-    capsys.readouterr()
-    assert run.cached_checkpoint() is None
-    printed = capsys.readouterr().out
-    assert f"solo cache entry {run.folder}: Checkpoint not found" in printed and "the cache entry is trained again" in printed
-    assert "solo.checkpoint" not in printed  # nothing of the user's was set
 
 
 def test_the_evaluator_names_a_recorded_prerequisite_that_is_gone(tmp_path):
@@ -1099,6 +1123,21 @@ def nan_weights():
 
 def raising():
     raise FileNotFoundError("weights.pt is not there")
+
+
+class NanAwayFromZero(nn.Module):
+    """Finite on an input of zeros only: what a probe of zeros alone lets through."""
+
+    def __init__(self):
+        super().__init__()
+        self.linear = nn.Linear(18, 4)
+
+    def forward(self, x):
+        return self.linear(x) * torch.where(x.abs().sum(-1, keepdim=True) > 0, float("nan"), 1.0)
+
+
+def nan_away_from_zero():
+    return NanAwayFromZero()
 '''
 
 
@@ -1107,6 +1146,8 @@ def raising():
                 r"in float32: convert the module \(module.float\(\)\)"),
     ("nan_weights", r"solo.policy=outside_faults:nan_weights gives non-finite outputs \(\[nan, .*\) on an input of zeros "
                     r"of shape \[1, 18\]: check its weights"),
+    ("nan_away_from_zero", r"solo.policy=outside_faults:nan_away_from_zero gives non-finite outputs \(\[nan, .*\) on 8 "
+                           r"inputs of shape \[1, 18\] drawn from a standard normal: check its weights and its forward"),
     ("raising", r"solo.policy=outside_faults:raising: the factory raised FileNotFoundError: weights.pt is not there\. "
                 r"Fix the factory"),
 ])

@@ -5,7 +5,8 @@ trains (:func:`check_scopes`), each refusal one line naming the option and the f
 An option set where it means nothing is refused (``+algorithm.critic_warmup_frames`` under
 IPPO, ``model.train_head=true`` on an actor), unless a run could set it for every method (a
 scale's ``solo.*``): then the set-up says in one line that it is not read. A value that
-switches learning off is refused (a warm-up as long as the run: the actor never trains), or,
+switches learning off or cannot mean what it says is refused (a warm-up as long as the run:
+the actor never trains; one that is not a whole number of batches), or,
 where one could want it, said in one line (``algorithm.critic_coef=0``: the critic never
 trains, as a test of a shared encoder's actor-only gradient does). README's options table names every
 option of the table (``tests/test_option_scope.py``).
@@ -48,14 +49,14 @@ class RunFacts:
 @dataclass(frozen=True)
 class OptionScope:
     """One option: ``read`` its value in a run (``None``: not set), whether it ``applies``,
-    where it does (``where``, in words), why a value switches learning off (``off``: the
-    reason, or ``None``), and, where it stays allowed though it means nothing, the line
-    that says so (``unread``)."""
+    where it does (``where``, in words), why a value is refused (``refused``: it switches
+    learning off, or cannot mean what it says; the reason, or ``None``), and, where it stays
+    allowed though it means nothing, the line that says so (``unread``)."""
 
     where: str
     read: Callable[[RunFacts], Any]
     applies: Callable[[RunFacts], bool]
-    off: Optional[Callable[[Any, RunFacts], Optional[str]]] = None
+    refused: Optional[Callable[[Any, RunFacts], Optional[str]]] = None
     unread: Optional[str] = None
     said: Optional[Callable[[Any, RunFacts], Optional[str]]] = None
 
@@ -76,10 +77,17 @@ def _node(name: str) -> Callable[[RunFacts], Any]:
     return read
 
 
-def _warmup_off(value: Any, facts: RunFacts) -> Optional[str]:
-    if isinstance(value, int) and value > 0 and value >= facts.frames():
+def _warmup_refused(value: Any, facts: RunFacts) -> Optional[str]:
+    if not isinstance(value, int) or value <= 0:
+        return None
+    if value >= facts.frames():
         return (f"holds the actor (and SAC's temperature) for the whole run of {facts.frames():,} frames: the policy "
                 "would never train. Set it below the run's frames (experiment.max_n_frames), or 0 for no warm-up.")
+    batch = facts.experiment.config.collected_frames_per_batch(facts.config.on_policy())
+    if value % batch:  # the warm-up holds the updates of whole collected batches
+        return (f"is not a whole number of batches of {batch:,} frames: the warm-up holds each batch's updates "
+                f"whole, so it would hold {value // batch * batch:,} frames, not {value:,}. Set a multiple of "
+                f"{batch:,} (e.g. {max(1, value // batch) * batch:,}), or 0 for no warm-up.")
     return None
 
 
@@ -112,7 +120,7 @@ OPTION_SCOPES: Dict[str, OptionScope] = {
     "algorithm.critic_warmup_frames": OptionScope(
         where="under ISAC, MAPPO, MASAC and MADDPG, whose critic can train first",
         read=_field("critic_warmup_frames"), applies=lambda facts: facts.has_field("critic_warmup_frames"),
-        off=_warmup_off),
+        refused=_warmup_refused),
     "algorithm.critic_coef": OptionScope(
         where="under IPPO and MAPPO (PPO's critic loss weight)",
         read=_field("critic_coef"), applies=lambda facts: facts.has_field("critic_coef"), said=_critic_coef_said),
@@ -157,7 +165,7 @@ def check_scopes(facts: RunFacts) -> None:
                 continue
             raise ValueError(f"{name}={_shown(value)}: it means something only {scope.where}, not under "
                              f"{facts.algorithm} with this method. Drop it.")
-        reason = scope.off(value, facts) if scope.off else None
+        reason = scope.refused(value, facts) if scope.refused else None
         if reason:
             raise ValueError(f"{name}={_shown(value)} {reason}")
         line = scope.said(value, facts) if scope.said else None

@@ -33,6 +33,8 @@ from benchmarl.models.common import Model, ModelConfig
 
 #: the backbone name of an external network (``model.backbone={name: external_network, source: ...}``)
 EXTERNAL = "external_network"
+#: how many normal draws the build-time probe feeds the module beside an input of zeros
+PROBE_DRAWS = 8
 
 
 class ExternalNetworkError(ValueError):
@@ -164,9 +166,13 @@ class ExternalNetwork(Model):
         out = self.output_leaf_spec.shape[-1]
         mode = self.module.training
         self.module.eval()  # as it runs frozen: batch statistics and dropout off
+        # zeros, then a seeded batch of normal draws (a generator of its own: the run's random
+        # state is untouched): a module that is finite only at the origin is caught here too
+        draws = torch.randn(PROBE_DRAWS, *size, generator=torch.Generator().manual_seed(0)).to(self.device)
         with torch.no_grad():
             try:
                 probe = self.module(torch.zeros(1, *size, device=self.device))
+                drawn = self.module(draws)
             except Exception as error:
                 raise ExternalNetworkError(
                     f"{setting}={source} fails on an input of shape {[1, *size]} in eval mode ({type(error).__name__}: "
@@ -179,10 +185,12 @@ class ExternalNetwork(Model):
                 f"{setting}={source} maps an input of shape {[1, *size]} to {got}, but here BenchMARL's network gives "
                 f"[1, {out}] ({'a value per action, or one value' if self.is_critic else 'a loc and a scale parameter per action dimension for continuous actions, a logit (or Q-value) per action for discrete ones'}): "
                 "make the module's last layer that size for this run's algorithm and action type.")
-        if not torch.isfinite(probe).all():
-            raise ExternalNetworkError(
-                f"{setting}={source} gives non-finite outputs ({probe.flatten()[:4].tolist()}) on an input of zeros of "
-                f"shape {[1, *size]}: check its weights (NaN or inf) before using it as the solo network.")
+        for outputs, what in ((probe, f"an input of zeros of shape {[1, *size]}"),
+                              (drawn, f"{PROBE_DRAWS} inputs of shape {[1, *size]} drawn from a standard normal")):
+            if not torch.isfinite(outputs).all():
+                raise ExternalNetworkError(
+                    f"{setting}={source} gives non-finite outputs ({outputs[~torch.isfinite(outputs)][:4].tolist()}) "
+                    f"on {what}: check its weights and its forward (NaN or inf) before using it as the solo network.")
 
     def _forward(self, tensordict: TensorDictBase) -> TensorDictBase:
         inputs = [tensordict.get(key) for key in self.in_keys]

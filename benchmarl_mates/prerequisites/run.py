@@ -26,7 +26,7 @@ from benchmarl.algorithms.common import AlgorithmConfig
 from benchmarl.environments import task_config_registry
 from benchmarl.experiment import Experiment, ExperimentConfig
 
-from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
+from benchmarl_mates.checkpoints import CheckpointError
 from benchmarl_mates.digests import file_sha256
 from benchmarl_mates.machine import machine_facts
 from benchmarl_mates.models.solo_network import model_config_from_dict
@@ -230,27 +230,26 @@ class PrerequisiteRun:
     def entry(self) -> CacheEntry:
         return CacheEntry(self.folder, self.kind, self.cache_dir)
 
+    @property
+    def mismatch_fix(self) -> str:
+        """What a refusal of this entry asks for (it is user data: refused, never trained over)."""
+        return (f"The {self.kind} cache entry {self.folder} does not match this run or its own record: train it "
+                f"again with {self.kind}.retrain=true, or delete that folder.")
+
     def cached_checkpoint(self) -> Optional[Path]:
-        """The cached checkpoint, or ``None`` (not cached, or a corrupt entry: reported)."""
+        """The checkpoint the entry's record names, or ``None`` (not cached). An unreadable
+        record is refused here; the checkpoint is compared with the record by the caller
+        (``settings.check_prerequisite_checkpoint``, its digest first): gone, damaged or
+        replaced, it is refused the same way."""
         manifest = self.folder / MANIFEST
         if not manifest.is_file():
             return None
         try:
             record = json.loads(manifest.read_text())
-            checkpoint = self.folder / record["checkpoint"]
+            return self.folder / record["checkpoint"]
         except (ValueError, KeyError, TypeError) as error:
-            print(
-                f"[benchmarl-mates] corrupt {self.kind} cache entry {manifest} "
-                f"({type(error).__name__}): training it again",
-                flush=True,
-            )
-            return None
-        try:
-            load_checkpoint(checkpoint, fix="the cache entry is trained again")
-        except CheckpointError as error:
-            print(f"[benchmarl-mates] {self.kind} cache entry {self.folder}: {error}", flush=True)
-            return None
-        return checkpoint
+            raise CheckpointError(f"The {self.kind} cache entry's record {manifest} cannot be read "
+                                  f"({type(error).__name__}). {self.mismatch_fix}") from None
 
     def checkpoint(self) -> Path:
         """The run's checkpoint: reused from the cache (after waiting for another process

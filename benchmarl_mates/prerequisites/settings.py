@@ -171,8 +171,7 @@ def resolve_checkpoint(
     else:
         with preserved_random_state():
             checkpoint = str(run.checkpoint())
-        fix = (f"The {kind} cache entry {run.folder} does not match this run (its record was changed or "
-               f"written by another version): train it again with {kind}.retrain=true, or delete that folder.")
+        fix = run.mismatch_fix
     check_prerequisite_checkpoint(checkpoint, run, kind=kind, fix=fix, **checks)
     return checkpoint
 
@@ -274,6 +273,8 @@ def _check_content(checkpoint: str, folder: Path, record: Dict[str, Any], kind: 
     recorded = {(folder / str(r["checkpoint"])).resolve(): r["checkpoint_sha256"]
                 for r in [record, *record.get("earlier_checkpoints", [])]}
     path = Path(checkpoint).expanduser().resolve()
+    if path in recorded and not path.is_file():
+        raise CheckpointError(f"The {kind} checkpoint {checkpoint} its record {folder / MANIFEST} names is gone. {fix}")
     if path not in recorded:
         raise CheckpointError(f"The {kind} checkpoint {checkpoint} is not one its record {folder / MANIFEST} "
                               f"describes ({', '.join(map(str, recorded))}). {fix}")

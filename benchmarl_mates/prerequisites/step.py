@@ -41,7 +41,7 @@ from benchmarl_mates.prerequisites.settings import configured_run, preserved_ran
 from benchmarl_mates.prerequisites.solo import solo_phase
 from benchmarl_mates.tasks.counterpart import check_counterpart
 from benchmarl_mates.tasks.neighbours import (
-    check_mask_in_counterpart, check_team_episodes, counterpart_envs, neighbour_mask,
+    check_mask_in_counterpart, check_team_episodes, counterpart_envs, neighbour_mask, team_of_one,
 )
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import check_algorithm_task, PROFILES, profile_of, SHIPPED_TASKS
@@ -102,6 +102,10 @@ class PrerequisiteStep:
 
     def run(self) -> None:
         self.check_options()
+        for group, agents in self.experiment.group_map.items():  # allowed (MATES on the counterpart itself), said
+            line = team_of_one(len(agents)) if self.solo_backed() else None
+            if line:
+                print(f"[benchmarl-mates] group '{group}' has one agent: {line}", flush=True)
         name = task_name(self.experiment.task)
         check_algorithm_task(algorithm_name(self.config), name)
         if name in PROFILES and name not in SHIPPED_TASKS:  # the shipped tasks are tested
@@ -240,7 +244,8 @@ class PrerequisiteStep:
                     alone = check_mask_in_counterpart(experiment.task, group, shape, mask, where,
                                                       experiment.continuous_actions,
                                                       envs=counterpart_envs(len(experiment.group_map[group])))
-                check_team_episodes(experiment.task, profile, group, shape, mask, alone, where,
+                team_mask = None if team_of_one(len(experiment.group_map[group])) else mask  # said at the start
+                check_team_episodes(experiment.task, profile, group, shape, team_mask, alone, where,
                                     experiment.continuous_actions)
 
     def solo_view(self, task: str) -> Dict:

@@ -122,6 +122,14 @@ def check_mask_in_counterpart(task, group: str, shape: Sequence[int], mask: torc
     return seen
 
 
+def team_of_one(agents: int) -> Optional[str]:
+    """What a team of ``agents`` leaves of N_i, or ``None`` (a team): one agent sees no other."""
+    if agents >= 2:
+        return None
+    return ("a team of one shows no other agent, so N_i (TaskProfile.neighbours) holds only what the counterpart "
+            "shows there: the adapter learns from o_i alone, and N_i cannot be tested")
+
+
 def check_mask_in_team(alone: torch.Tensor, team: torch.Tensor, mask: torch.Tensor, where: str, steps: int) -> List[str]:
     """Refuses an N_i that never moves in the team's observations ``team`` (``(samples,
     *shape)``; a team of one, or a mask where no other agent shows). Returns the notes: features
