@@ -213,12 +213,15 @@ def test_each_learning_rate_setting_reaches_the_tensors_it_names(tmp_path, algor
     assert "(model.lr unset: experiment.lr)" in capsys.readouterr().out
 
 
-def test_the_critic_warm_up_holds_the_actor_under_a_centralised_critic(tmp_path):
-    """Warm-up of the first of two batches (600 of 1,200 frames): the actor is held through the
-    first batch's updates while the critic trains, and trains in the second."""
+@pytest.mark.parametrize("batch,warmup", [(600, 600), (400, 800)])
+def test_the_critic_warm_up_holds_the_actor_under_a_centralised_critic(tmp_path, batch, warmup):
+    """Warm-up of whole batches (600 of 1,200 frames: one of two; 800 in batches of 400: two
+    of three): the actor is held through those batches' updates while the critic trains, and
+    trains in the next. Counted in batches: VMAS collects 402 frames for a batch of 400."""
     from benchmarl.experiment.callback import Callback
 
-    experiment = _build(tmp_path, "mappo", "mates", "algorithm.critic_warmup_frames=600")
+    experiment = _build(tmp_path, "mappo", "mates", f"algorithm.critic_warmup_frames={warmup}",
+                        f"experiment.on_policy_collected_frames_per_batch={batch}", "experiment.evaluation_interval=1200")
     loss = experiment.losses["agents"]
     actor = {n: p.detach().clone() for n, p in _policy(loss, "mappo").items() if p.requires_grad}
     critic = {n: p.detach().clone() for n, p in loss.critic_network_params.flatten_keys(".").items()}
@@ -227,15 +230,17 @@ def test_the_critic_warm_up_holds_the_actor_under_a_centralised_critic(tmp_path)
     class AfterEachBatch(Callback):
         def on_train_end(self, training_td, group):
             policy, value = _policy(loss, "mappo"), loss.critic_network_params.flatten_keys(".")
-            seen[experiment.total_frames] = (all(torch.equal(policy[n], p) for n, p in actor.items()),
-                                             any(not torch.equal(value[n], p) for n, p in critic.items()))
+            seen[experiment.n_iters_performed] = (all(torch.equal(policy[n], p) for n, p in actor.items()),
+                                                  any(not torch.equal(value[n], p) for n, p in critic.items()))
 
     watcher = AfterEachBatch()
     watcher.experiment = experiment
     experiment.callbacks = [*experiment.callbacks, watcher]
     experiment.run()
-    assert seen[600] == (True, True)  # held; the critic trained
-    assert seen[1200][0] is False  # past the warm-up the actor trains
+    held = warmup // batch
+    assert len(seen) == 1200 // batch
+    assert all(seen[k] == (True, True) for k in range(held))  # held; the critic trained
+    assert seen[held][0] is False  # past the warm-up the actor trains
 
 
 @pytest.mark.parametrize("method", ["pegmarl", "r2bc"])

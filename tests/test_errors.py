@@ -392,6 +392,7 @@ def _copy_of(trained_cache, tmp_path):
     ("empty record", r"The solo cache entry's record .*run.json cannot be read \(JSONDecodeError\)"),
     ("truncated checkpoint", r"checkpoint_1200.pt is not the file its record .*run.json was written with"),
     ("record without checkpoint", r"checkpoint_1200.pt its record .*run.json names is gone"),
+    ("checkpoint without record", r"The solo cache entry .* has no record \(run.json\), so its files cannot be known"),
 ])
 def test_a_faulty_cache_entry_is_refused_naming_it_and_solo_retrain_replaces_it(tmp_path, trained_cache, monkeypatch,
                                                                                  fault, message):
@@ -407,6 +408,8 @@ def test_a_faulty_cache_entry_is_refused_naming_it_and_solo_retrain_replaces_it(
         record.write_text("")
     elif fault == "truncated checkpoint":
         checkpoint.write_bytes(checkpoint.read_bytes()[:1000])
+    elif fault == "checkpoint without record":
+        record.unlink()
     else:
         checkpoint.unlink()
     before = _checkpoints_under(tmp_path / "cache")
@@ -1254,7 +1257,7 @@ def test_a_solo_setting_for_a_method_without_a_solo_network_is_said_not_read(tmp
 
 
 @pytest.mark.parametrize("changes,message", [
-    ({"figure": "fig5"}, r"reproduce.figure='fig5': must be one of fig2, fig3, fig4"),
+    ({"figure": "fig5"}, r"reproduce.figure='fig5': must be one of fig2, fig3, fig4, gpu_cell"),
     ({"threads": 0}, r"reproduce.threads=0: must be a whole number >= 1"),
     ({"team_sizes": [0]}, r"reproduce.team_sizes=\[0\]: must be distinct whole numbers >= 1"),
     ({"episodes": 0}, r"reproduce.episodes=0: must be a whole number >= 1"),
@@ -1267,6 +1270,19 @@ def test_a_reproduce_option_is_checked_before_any_step(changes, message):
             "team_sizes": None, **changes}
     with pytest.raises(ValueError, match=message):
         check_reproduce(node)
+
+
+def test_every_figure_label_a_script_passes_is_one_the_job_takes():
+    """The labels are read from the scripts themselves (``sweep``/``run_sweep`` calls and
+    ``reproduce.figure=``), so a new script's label cannot be refused only in the slow suite."""
+    from pathlib import Path
+    from benchmarl_mates.reproduce.job import FIGURE_STEPS
+
+    scripts = sorted((Path(__file__).resolve().parents[1] / "reproduce").glob("*.sh"))
+    labels = {label for script in scripts for label in re.findall(
+        r"(?:^\s*(?:run_)?sweep |reproduce\.figure=)([a-z][a-z0-9_]*)", script.read_text(), re.MULTILINE)}
+    assert {"fig2", "fig3", "fig4", "gpu_cell"} <= labels  # the reading finds what is there
+    assert labels <= set(FIGURE_STEPS), sorted(labels - set(FIGURE_STEPS))
 
 
 def test_a_rerun_with_a_refused_team_size_leaves_the_finished_evaluation_done(tmp_path, finished_solo_job):

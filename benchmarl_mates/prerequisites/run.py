@@ -238,11 +238,14 @@ class PrerequisiteRun:
 
     def cached_checkpoint(self) -> Optional[Path]:
         """The checkpoint the entry's record names, or ``None`` (not cached). An unreadable
-        record is refused here; the checkpoint is compared with the record by the caller
+        or missing record is refused here; the checkpoint is compared with the record by the caller
         (``settings.check_prerequisite_checkpoint``, its digest first): gone, damaged or
         replaced, it is refused the same way."""
         manifest = self.folder / MANIFEST
         if not manifest.is_file():
+            if self.folder.exists():  # an entry is made whole by one rename: its record was removed since
+                raise CheckpointError(f"The {self.kind} cache entry {self.folder} has no record ({MANIFEST}), so its "
+                                      f"files cannot be known by their content. {self.mismatch_fix}")
             return None
         try:
             record = json.loads(manifest.read_text())

@@ -68,9 +68,13 @@ from benchmarl_mates.reproduce.resume import (
 from benchmarl_mates.tasks.registry import profile_of
 
 STATUS_FILE = "status.json"
-TEAM_SIZES_FIGURES = ("fig3", "fig4")
+#: ``reproduce.figure``: the label each script of ``reproduce/`` passes (it also names the
+#: script's output folder) -> the steps a job runs for it; a label no script passes is refused
+FIGURE_STEPS = {"fig2": ("train",), "fig3": ("train", "team_sizes"), "fig4": ("train", "team_sizes"),
+                "gpu_cell": ("train",)}  # gpu_cell.sh: a timing of training, no figure
+TEAM_SIZES_FIGURES = tuple(figure for figure, steps in FIGURE_STEPS.items() if "team_sizes" in steps)
 #: ``reproduce.*`` (conf/reproduce.yaml): each option's rule (``option_checks``); ``team_sizes`` null or counts
-REPRODUCE_RULES = {"figure": ("fig2", *TEAM_SIZES_FIGURES), "out": "text", "scale": "text", "threads": "count",
+REPRODUCE_RULES = {"figure": tuple(FIGURE_STEPS), "out": "text", "scale": "text", "threads": "count",
                    "checkpoint_frames": "frames", "episodes": "count"}
 
 
