@@ -102,10 +102,11 @@ class PrerequisiteStep:
 
     def run(self) -> None:
         self.check_options()
-        for group, agents in self.experiment.group_map.items():  # allowed (MATES on the counterpart itself), said
-            line = team_of_one(len(agents)) if self.solo_backed() else None
-            if line:
-                print(f"[benchmarl-mates] group '{group}' has one agent: {line}", flush=True)
+        if self.solo_backed():  # a team of one: allowed (MATES on the counterpart itself), said
+            for group, agents in self.experiment.group_map.items():
+                line = team_of_one(len(agents))
+                if line:
+                    print(f"[benchmarl-mates] group '{group}' has one agent: {line}", flush=True)
         name = task_name(self.experiment.task)
         check_algorithm_task(algorithm_name(self.config), name)
         if name in PROFILES and name not in SHIPPED_TASKS:  # the shipped tasks are tested
@@ -238,13 +239,13 @@ class PrerequisiteStep:
                     continue
                 shape = experiment.observation_spec[group, "observation"].shape[1:]
                 where = f"{task} ({group}/observation)"
+                agents = len(experiment.group_map[group])
                 mask = alone = None
                 if profile.neighbours is not None and self.solo_backed():
                     mask = neighbour_mask(profile, experiment.task.config, shape, where)
                     alone = check_mask_in_counterpart(experiment.task, group, shape, mask, where,
-                                                      experiment.continuous_actions,
-                                                      envs=counterpart_envs(len(experiment.group_map[group])))
-                team_mask = None if team_of_one(len(experiment.group_map[group])) else mask  # said at the start
+                                                      experiment.continuous_actions, envs=counterpart_envs(agents))
+                team_mask = None if team_of_one(agents) else mask  # a team of one: said at the start
                 check_team_episodes(experiment.task, profile, group, shape, team_mask, alone, where,
                                     experiment.continuous_actions)
 
