@@ -15,9 +15,10 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
+from benchmarl_mates.algorithms.task_fit import check_algorithm_task
 from benchmarl_mates.methods import check_method_algorithm, METHODS
 from benchmarl_mates.option_checks import check_option
-from benchmarl_mates.tasks.registry import check_algorithm_task, check_task_config
+from benchmarl_mates.tasks.registry import check_task_config
 
 
 def check_job_task(config: DictConfig) -> None:

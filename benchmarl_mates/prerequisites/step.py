@@ -30,6 +30,7 @@ from benchmarl_mates.algorithms.common import MATES_CONFIGS, MatesAlgorithm
 from benchmarl_mates.algorithms.option_scope import check_scopes, RunFacts
 from benchmarl_mates.algorithms.pegmarl import PegMarl, PegMarlSettings
 from benchmarl_mates.algorithms.r2bc import R2bc, R2bcSettings
+from benchmarl_mates.algorithms.task_fit import check_algorithm_task
 from benchmarl_mates.losses import CENTRALISED_CRITIC, DESCRIPTIONS
 from benchmarl_mates.models.external_network import EXTERNAL
 from benchmarl_mates.models.roles import SoloBackedConfig
@@ -44,7 +45,7 @@ from benchmarl_mates.tasks.neighbours import (
     check_mask_in_counterpart, check_team_episodes, counterpart_envs, neighbour_mask, team_of_one,
 )
 from benchmarl_mates.tasks.profile import task_name
-from benchmarl_mates.tasks.registry import check_algorithm_task, PROFILES, profile_of, SHIPPED_TASKS
+from benchmarl_mates.tasks.registry import PROFILES, profile_of, SHIPPED_TASKS
 from benchmarl_mates.tasks.solo_view import read_solo_view
 
 
