@@ -3,15 +3,16 @@ checkpoint, an outside TorchScript network) and of a module's tensors (a factory
 built), recorded with the run and compared before anything reuses it.
 
 A record is ``{"path": <absolute>, "sha256": <hex>}`` for a file, ``{"source": <factory>,
-"state_sha256": <hex>}`` for a module; :func:`check_unchanged` refuses a file whose content is
-no longer the recorded one, naming the file, what it is and the fix.
+"state_sha256": <hex>}`` for a module; :func:`check_content` refuses a file whose content is
+no longer the recorded one, naming the file, what it is, its record and the fix: the one
+check of a recorded file, for every reader (the solo cache, the evaluator).
 """
 from __future__ import annotations
 
 import hashlib
 from functools import lru_cache
 from pathlib import Path
-from typing import Dict
+from typing import Dict, Type
 
 import torch
 from torch import nn
@@ -53,15 +54,15 @@ def tensors_sha256(module: nn.Module) -> str:
     return digest.hexdigest()
 
 
-def check_unchanged(recorded: Dict[str, str], what: str, fix: str) -> str:
-    """Refuses ``recorded`` (a :func:`file_record`) whose file is gone or holds other bytes now,
-    naming ``what`` it is and ``fix``; returns its path."""
-    path = Path(recorded["path"])
+def check_content(path: str | Path, sha256: str, what: str, record: str, fix: str,
+                  error: Type[ValueError] = ChangedInputError) -> None:
+    """Refuses the file at ``path`` unless it holds, byte for byte, what ``record`` (the file
+    that recorded it) gives as its ``sha256``: one that is gone and one with other bytes alike,
+    raised as ``error``, naming ``what`` it is, the record and ``fix``."""
+    path = Path(path)
     if not path.is_file():
-        raise ChangedInputError(f"{what} {path} is gone: {fix}.")
+        raise error(f"{what} {path} that {record} records is gone. {fix}")
     now = file_sha256(path)
-    if now != recorded["sha256"]:
-        raise ChangedInputError(
-            f"{what} {path} is not the file recorded (sha256 {recorded['sha256'][:12]}... recorded, {now[:12]}... now): "
-            f"it was replaced or changed since. {fix}.")
-    return str(path)
+    if now != sha256:
+        raise error(f"{what} {path} is not the file {record} records (sha256 {sha256[:12]}... recorded, {now[:12]}... "
+                    f"now): it was replaced or changed since. {fix}")

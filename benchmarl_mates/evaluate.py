@@ -41,7 +41,7 @@ from tqdm import tqdm
 from benchmarl.experiment import Experiment
 
 from benchmarl_mates import arguments
-from benchmarl_mates.digests import ChangedInputError, check_unchanged
+from benchmarl_mates.digests import ChangedInputError, check_content
 from benchmarl_mates.prerequisites.record import CHECKPOINT_KINDS, compare_inputs, PREREQUISITES_FILE, read_prerequisites
 from benchmarl_mates.prerequisites.run import algorithm_name, training_forbidden, TrainingForbidden
 from benchmarl_mates.atomic_write import write_text_atomically
@@ -180,7 +180,8 @@ def run_overrides(folder: Path) -> Tuple[List[str], str]:
             fix = (f"it is the {name} checkpoint this run was built on (recorded in {where}); the run is "
                    f"rebuilt from it, so restore the file (or train the run again)")
             if "sha256" in record:
-                check_unchanged(record, f"The {name} checkpoint", fix[0].upper() + fix[1:])
+                check_content(record["path"], record["sha256"], f"The {name} checkpoint", str(where),
+                              fix[0].upper() + fix[1:] + ".")
             load_checkpoint(record["path"], fix=fix)
             overrides.append(f"{name}.checkpoint={record['path']}")
         else:  # an outside network, by the setting that gave it: its source as recorded (a file by its absolute path)

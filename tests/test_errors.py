@@ -390,8 +390,8 @@ def _copy_of(trained_cache, tmp_path):
 @pytest.mark.parametrize("fault,message", [
     ("corrupt record", r"The solo cache entry's record .*run.json cannot be read \(UnicodeDecodeError\)"),
     ("empty record", r"The solo cache entry's record .*run.json cannot be read \(JSONDecodeError\)"),
-    ("truncated checkpoint", r"checkpoint_1200.pt is not the file its record .*run.json was written with"),
-    ("record without checkpoint", r"checkpoint_1200.pt its record .*run.json names is gone"),
+    ("truncated checkpoint", r"checkpoint_1200.pt is not the file its record .*run.json records"),
+    ("record without checkpoint", r"checkpoint_1200.pt that its record .*run.json records is gone"),
     ("checkpoint without record", r"The solo cache entry .* has no record \(run.json\), so its files cannot be known"),
 ])
 def test_a_faulty_cache_entry_is_refused_naming_it_and_solo_retrain_replaces_it(tmp_path, trained_cache, monkeypatch,
@@ -721,6 +721,37 @@ def test_the_evaluator_names_a_recorded_prerequisite_that_is_gone(tmp_path):
     (folder / "prerequisites.json").write_text(json.dumps({"solo": str(tmp_path / "gone.pt")}))
     with pytest.raises(CheckpointError, match=r"Checkpoint not found: .*gone.pt: it is the solo checkpoint this run was built on "
                                               r"\(recorded in .*prerequisites.json\); the run is rebuilt from it, so restore the file"):
+        run_overrides(folder)
+
+
+@pytest.mark.parametrize("fault", ["replaced", "gone"])
+def test_the_evaluator_refuses_a_recorded_checkpoint_by_its_digest(tmp_path, fault):
+    """A checkpoint recorded with its sha256 is compared before the run is rebuilt: one with
+    other bytes under its name and one that is gone are refused by the same check as the
+    solo cache's, naming the file, the record and the fix."""
+    import json
+
+    from benchmarl_mates.digests import ChangedInputError, file_record
+    from benchmarl_mates.evaluate import run_overrides
+
+    folder = tmp_path / "run" / "experiment"
+    (tmp_path / "run" / ".hydra").mkdir(parents=True)
+    folder.mkdir()
+    (tmp_path / "run" / ".hydra" / "overrides.yaml").write_text("- algorithm=ippo\n- task=vmas/navigation\n- model=mates\n")
+    (tmp_path / "run" / ".hydra" / "hydra.yaml").write_text(
+        "hydra:\n  job:\n    config_name: config\n  runtime:\n    choices:\n      algorithm: ippo\n      task: vmas/navigation\n")
+    solo = tmp_path / "solo.pt"
+    solo.write_bytes(b"the weights the run was built on")
+    (folder / "prerequisites.json").write_text(json.dumps({"solo": file_record(solo)}))
+    if fault == "replaced":
+        solo.write_bytes(b"other weights, the same name")
+        message = (r"The solo checkpoint .*solo.pt is not the file .*prerequisites.json records \(sha256 \w{12}\.\.\. "
+                   r"recorded, \w{12}\.\.\. now\): it was replaced or changed since\. ")
+    else:
+        solo.unlink()
+        message = r"The solo checkpoint .*solo.pt that .*prerequisites.json records is gone\. "
+    with pytest.raises(ChangedInputError, match=message + r"It is the solo checkpoint this run was built on \(recorded "
+                                                          r"in .*prerequisites.json\); .*restore the file \(or train the run again\)\.$"):
         run_overrides(folder)
 
 
@@ -1178,8 +1209,8 @@ def test_a_cache_entry_whose_checkpoint_was_replaced_under_its_name_is_refused(t
     monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(tmp_path / "cache"))
     (tmp_path / "run").mkdir()
     with pytest.raises(CheckpointError, match=r"The solo checkpoint .*checkpoint_1200.pt is not the file its record .*run.json "
-                                              r"was written with \(sha256 .* recorded, .* now\): it was replaced or changed after "
-                                              r"its run. The solo cache entry .* train it again with solo.retrain=true"):
+                                              r"records \(sha256 .* recorded, .* now\): it was replaced or changed since. "
+                                              r"The solo cache entry .* train it again with solo.retrain=true"):
         experiment_from_overrides(ci_overrides(tmp_path / "run", "mates"))
     assert _checkpoints_under(tmp_path / "cache") == before  # nothing trained in its place
 

@@ -22,7 +22,7 @@ from benchmarl_mates.checkpoints import (
     load_checkpoint,
     network_state,
 )
-from benchmarl_mates.digests import file_sha256
+from benchmarl_mates.digests import check_content
 from benchmarl_mates.losses import family_name
 from benchmarl_mates.option_checks import check_options
 from benchmarl_mates.prerequisites.cache import cache_setting, default_cache_dir
@@ -232,7 +232,7 @@ def check_prerequisite_checkpoint(
               f"it was trained on cannot be checked", flush=True)
         return
     folder, record = found
-    _check_content(checkpoint, folder, record, kind, fix)
+    _check_recorded_checkpoint(checkpoint, folder, record, kind, fix)
     held = record.get("key", {}).get("kind")
     if held is not None and held != kind:
         raise CheckpointError(
@@ -262,7 +262,7 @@ def check_prerequisite_checkpoint(
     _check_q_networks(checkpoint, groups, q_networks, kind, fix)
 
 
-def _check_content(checkpoint: str, folder: Path, record: Dict[str, Any], kind: str, fix: str) -> None:
+def _check_recorded_checkpoint(checkpoint: str, folder: Path, record: Dict[str, Any], kind: str, fix: str) -> None:
     """Refuses a checkpoint that is not, byte for byte, the one its record (``run.json`` in
     ``folder``) describes: the record holds what the checks here read, so a file replaced
     under its name (another seed's, a renamed one) would pass them as the recorded run."""
@@ -273,17 +273,10 @@ def _check_content(checkpoint: str, folder: Path, record: Dict[str, Any], kind: 
     recorded = {(folder / str(r["checkpoint"])).resolve(): r["checkpoint_sha256"]
                 for r in [record, *record.get("earlier_checkpoints", [])]}
     path = Path(checkpoint).expanduser().resolve()
-    if path in recorded and not path.is_file():
-        raise CheckpointError(f"The {kind} checkpoint {checkpoint} its record {folder / MANIFEST} names is gone. {fix}")
     if path not in recorded:
         raise CheckpointError(f"The {kind} checkpoint {checkpoint} is not one its record {folder / MANIFEST} "
                               f"describes ({', '.join(map(str, recorded))}). {fix}")
-    now = file_sha256(path)
-    if now != recorded[path]:
-        raise CheckpointError(
-            f"The {kind} checkpoint {checkpoint} is not the file its record {folder / MANIFEST} was written with "
-            f"(sha256 {recorded[path][:12]}... recorded, {now[:12]}... now): it was replaced or changed "
-            f"after its run. {fix}")
+    check_content(path, recorded[path], f"The {kind} checkpoint", f"its record {folder / MANIFEST}", fix, CheckpointError)
 
 
 def _check_family(checkpoint: str, groups: Sequence[str], family: Optional[str], kind: str, fix: str) -> None:
