@@ -46,18 +46,22 @@ def load_checkpoint(checkpoint: str | Path, fix: str = UNNAMED_FIX) -> dict:
     if not path.is_file():
         raise CheckpointError(f"Checkpoint not found: {path}: {fix}.")
     try:
-        return _load(str(path), path.stat().st_mtime)
+        state = _load(str(path), path.stat().st_mtime)
     except pickle.UnpicklingError as error:
         raise CheckpointError(
             f"{path} cannot be read as plain tensors (torch.load weights_only=True refused "
             f"it: {str(error).splitlines()[0]}). It is not loaded, because reading it would "
             f"run code from the file: {fix}."
         ) from None
-    except (RuntimeError, EOFError, OSError) as error:
+    except Exception as error:  # other bytes fail torch.load in many ways (EOFError, IndexError, RuntimeError...)
         raise CheckpointError(
             f"{path} is not a readable checkpoint ({type(error).__name__}: "
             f"{str(error).splitlines()[0] if str(error) else 'truncated'}): {fix}."
         ) from None
+    if not isinstance(state, dict):
+        raise CheckpointError(f"{path} holds a {type(state).__name__}, not a BenchMARL checkpoint (a dict of "
+                              f"states): {fix}.")
+    return state
 
 
 def _loss_state(checkpoint: str | Path, group: str) -> Dict[str, torch.Tensor]:

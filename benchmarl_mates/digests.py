@@ -10,6 +10,7 @@ check of a recorded file, for every reader (the solo cache, the evaluator).
 from __future__ import annotations
 
 import hashlib
+import re
 from functools import lru_cache
 from pathlib import Path
 from typing import Dict, Type
@@ -20,6 +21,14 @@ from torch import nn
 
 class ChangedInputError(ValueError):
     """A file or module a run built on is not the one it recorded; the message names the fix."""
+
+
+_SHA256 = re.compile(r"[0-9a-fA-F]{64}")
+
+
+def is_sha256(value: object) -> bool:
+    """Whether ``value`` is a sha256 as records hold it: 64 hex digits (either case)."""
+    return isinstance(value, str) and _SHA256.fullmatch(value) is not None
 
 
 @lru_cache(maxsize=32)
@@ -60,9 +69,12 @@ def check_content(path: str | Path, sha256: str, what: str, record: str, fix: st
     that recorded it) gives as its ``sha256``: one that is gone and one with other bytes alike,
     raised as ``error``, naming ``what`` it is, the record and ``fix``."""
     path = Path(path)
+    if not is_sha256(sha256):
+        raise error(f"{record} holds {sha256!r} as the sha256 of {path}, which is not one (64 hex digits): the record "
+                    f"was changed by hand. {fix}")
     if not path.is_file():
-        raise error(f"{what} {path} that {record} records is gone. {fix}")
+        raise error(f"{what} {path} that {record} records is {'not a file' if path.exists() else 'gone'}. {fix}")
     now = file_sha256(path)
-    if now != sha256:
+    if now != sha256.lower():
         raise error(f"{what} {path} is not the file {record} records (sha256 {sha256[:12]}... recorded, {now[:12]}... "
                     f"now): it was replaced or changed since. {fix}")

@@ -1,4 +1,5 @@
 """Bad input stops before any training, with an error that names the fix."""
+import json
 import re
 import shutil
 import sys
@@ -393,6 +394,12 @@ def _copy_of(trained_cache, tmp_path):
     ("truncated checkpoint", r"checkpoint_1200.pt is not the file its record .*run.json records"),
     ("record without checkpoint", r"checkpoint_1200.pt that its record .*run.json records is gone"),
     ("checkpoint without record", r"The solo cache entry .* has no record \(run.json\), so its files cannot be known"),
+    ("checkpoint outside the entry", r"run.json cannot be read \(its checkpoint '/etc/passwd' lies outside .*\)"),
+    ("digest of no type", r"run.json cannot be read \(its checkpoint_sha256 is None, not a str\)"),
+    ("digest that is none", r"run.json cannot be read \(its checkpoint_sha256 of .*checkpoint_1200.pt is 'zz', not a "
+                            r"sha256 \(64 hex digits\)\)"),
+    ("record of a list", r"run.json cannot be read \(a list, not a record\)"),
+    ("checkpoint linked to another entry's", r"checkpoint_1200.pt is not the file its record .*run.json records"),
 ])
 def test_a_faulty_cache_entry_is_refused_naming_it_and_solo_retrain_replaces_it(tmp_path, trained_cache, monkeypatch,
                                                                                  fault, message):
@@ -410,8 +417,32 @@ def test_a_faulty_cache_entry_is_refused_naming_it_and_solo_retrain_replaces_it(
         checkpoint.write_bytes(checkpoint.read_bytes()[:1000])
     elif fault == "checkpoint without record":
         record.unlink()
-    else:
+    elif fault == "record without checkpoint":
         checkpoint.unlink()
+    elif fault == "checkpoint linked to another entry's":
+        # another whole entry (its own record with its own digest) of other weights: a link to
+        # its checkpoint is this entry's file, which its record does not describe
+        other = tmp_path / "other_entry"
+        shutil.copytree(run.folder, other)
+        moved = other / checkpoint.relative_to(run.folder)
+        state = torch.load(moved, weights_only=True)
+        for tensor in state["loss_agents"].values():
+            if torch.is_tensor(tensor) and tensor.is_floating_point():
+                tensor.add_(1.0)  # other weights, of the same shapes
+        torch.save(state, moved)
+        from benchmarl_mates.digests import file_sha256
+        (other / "run.json").write_text(json.dumps({**json.loads(record.read_text()), "checkpoint_sha256": file_sha256(moved)}))
+        checkpoint.unlink()
+        checkpoint.symlink_to(moved)
+    else:  # a record edited by hand
+        edited = json.loads(record.read_text())
+        if fault == "checkpoint outside the entry":
+            edited["checkpoint"] = "/etc/passwd"
+        elif fault == "record of a list":
+            edited = [edited]
+        else:
+            edited["checkpoint_sha256"] = None if fault == "digest of no type" else "zz"
+        record.write_text(json.dumps(edited))
     before = _checkpoints_under(tmp_path / "cache")
     monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(tmp_path / "cache"))
     (tmp_path / "run").mkdir()
@@ -707,6 +738,22 @@ def test_a_users_unreadable_checkpoint_is_told_to_point_elsewhere_not_to_delete_
     assert "delete" not in str(error.value)
 
 
+@pytest.mark.parametrize("content,message", [
+    (b"the weights the run was built on", r"is not a readable checkpoint \(IndexError"),  # torch.load's own, bare before
+    ("tensor", r"holds a Tensor, not a BenchMARL checkpoint \(a dict of states\): point solo.checkpoint elsewhere\.$"),
+])
+def test_a_file_torch_cannot_read_as_a_checkpoint_is_refused_in_one_line(tmp_path, content, message):
+    from benchmarl_mates.checkpoints import load_checkpoint
+
+    path = tmp_path / "checkpoint_1.pt"
+    if content == "tensor":
+        torch.save(torch.zeros(3), path)
+    else:
+        path.write_bytes(content)
+    with pytest.raises(CheckpointError, match=message):
+        load_checkpoint(path, fix="point solo.checkpoint elsewhere")
+
+
 def test_the_evaluator_names_a_recorded_prerequisite_that_is_gone(tmp_path):
     import json
 
@@ -724,13 +771,29 @@ def test_the_evaluator_names_a_recorded_prerequisite_that_is_gone(tmp_path):
         run_overrides(folder)
 
 
-@pytest.mark.parametrize("fault", ["replaced", "gone"])
-def test_the_evaluator_refuses_a_recorded_checkpoint_by_its_digest(tmp_path, fault):
-    """A checkpoint recorded with its sha256 is compared before the run is rebuilt: one with
-    other bytes under its name and one that is gone are refused by the same check as the
-    solo cache's, naming the file, the record and the fix."""
-    import json
+_REBUILT_FROM = (r"It is the solo checkpoint this run was built on \(recorded in .*prerequisites.json\); .*restore the "
+                 r"file \(or train the run again\)\.$")
+_UNREADABLE = r": restore it, or train the run again\.$"
 
+
+@pytest.mark.parametrize("fault,message", [
+    ("replaced", r"The solo checkpoint .*solo.pt is not the file .*prerequisites.json records \(sha256 \w{12}\.\.\. "
+                 r"recorded, \w{12}\.\.\. now\): it was replaced or changed since\. " + _REBUILT_FROM),
+    ("gone", r"The solo checkpoint .*solo.pt that .*prerequisites.json records is gone\. " + _REBUILT_FROM),
+    ("a folder", r"The solo checkpoint .*solo.pt that .*prerequisites.json records is not a file\. " + _REBUILT_FROM),
+    ("digest of no type", r"prerequisites.json cannot be read \(solo: its sha256 is None, not text\)" + _UNREADABLE),
+    ("digest that is none", r"prerequisites.json cannot be read \(solo: its sha256 is 'notahash', not a sha256 "
+                            r"\(64 hex digits\)\)" + _UNREADABLE),
+    ("no path", r"prerequisites.json cannot be read \(solo: its path is None, not text\)" + _UNREADABLE),
+    ("a list", r"prerequisites.json cannot be read \(a list, not a record of each input by name\)" + _UNREADABLE),
+    ("digest in capitals", r"Checkpoint not found|is not a readable checkpoint|cannot be read as plain tensors"),
+])
+def test_the_evaluator_refuses_a_recorded_checkpoint_by_its_digest(tmp_path, fault, message):
+    """A checkpoint recorded with its sha256 is compared before the run is rebuilt, by the same
+    check as the solo cache's: other bytes under its name, a file gone or a folder in its place
+    are refused naming the file, the record and the fix; a record edited by hand is refused as
+    unreadable, not taken for a changed file; the right digest in capitals is the right digest
+    (the file then fails as what it is, not a checkpoint)."""
     from benchmarl_mates.digests import ChangedInputError, file_record
     from benchmarl_mates.evaluate import run_overrides
 
@@ -742,16 +805,18 @@ def test_the_evaluator_refuses_a_recorded_checkpoint_by_its_digest(tmp_path, fau
         "hydra:\n  job:\n    config_name: config\n  runtime:\n    choices:\n      algorithm: ippo\n      task: vmas/navigation\n")
     solo = tmp_path / "solo.pt"
     solo.write_bytes(b"the weights the run was built on")
-    (folder / "prerequisites.json").write_text(json.dumps({"solo": file_record(solo)}))
+    record = file_record(solo)
+    edits = {"digest of no type": {"sha256": None}, "digest that is none": {"sha256": "notahash"},
+             "no path": {"path": None}, "digest in capitals": {"sha256": record["sha256"].upper()}}
+    written = [record] if fault == "a list" else {"solo": {**record, **edits.get(fault, {})}}
+    (folder / "prerequisites.json").write_text(json.dumps(written))
     if fault == "replaced":
         solo.write_bytes(b"other weights, the same name")
-        message = (r"The solo checkpoint .*solo.pt is not the file .*prerequisites.json records \(sha256 \w{12}\.\.\. "
-                   r"recorded, \w{12}\.\.\. now\): it was replaced or changed since\. ")
-    else:
+    elif fault in ("gone", "a folder"):
         solo.unlink()
-        message = r"The solo checkpoint .*solo.pt that .*prerequisites.json records is gone\. "
-    with pytest.raises(ChangedInputError, match=message + r"It is the solo checkpoint this run was built on \(recorded "
-                                                          r"in .*prerequisites.json\); .*restore the file \(or train the run again\)\.$"):
+        if fault == "a folder":
+            solo.mkdir()
+    with pytest.raises(ChangedInputError if fault != "digest in capitals" else CheckpointError, match=message):
         run_overrides(folder)
 
 

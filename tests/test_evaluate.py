@@ -1,15 +1,18 @@
 """Team-size evaluation of a run's final policy (``python -m benchmarl_mates.evaluate``)."""
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 import torch
 
 from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
 from benchmarl_mates.compose import experiment_from_overrides
+from benchmarl_mates.prerequisites.record import read_prerequisites
 from benchmarl_mates.evaluate import (
     evaluate_team_sizes, latest_checkpoint, load_policy, main, run_overrides,
 )
@@ -25,10 +28,6 @@ def _hydra_run(tmp_path, *overrides, algorithm="ippo"):
     return run
 
 
-def _cached_runs(cache):
-    return sorted(str(p) for p in cache.rglob("checkpoint_*.pt"))
-
-
 @pytest.fixture(scope="module")
 def mates_run(tmp_path_factory):
     """One ``benchmarl.run`` MATES run at CI size: tests that write into it take a copy."""
@@ -36,7 +35,7 @@ def mates_run(tmp_path_factory):
 
 
 @pytest.mark.parametrize("model", ["mates", "r2bc"])
-def test_a_run_is_evaluated_at_other_team_sizes_without_training(tmp_path, solo_cache, mates_run, model):
+def test_a_run_is_evaluated_at_other_team_sizes_without_training(tmp_path, solo_cache, mates_run, model, capsys):
     if model == "mates":
         run = tmp_path / "run"
         shutil.copytree(mates_run, run)
@@ -47,11 +46,16 @@ def test_a_run_is_evaluated_at_other_team_sizes_without_training(tmp_path, solo_
     assert config_name == "config"
     kinds = {"mates": ["solo"], "r2bc": ["expert"]}[model]
     assert sorted(o.split(".")[0] for o in overrides if ".checkpoint=" in o) == kinds
-    before = _cached_runs(solo_cache)
+    recorded = {name: (Path(r["path"]).stat().st_mtime_ns, r["sha256"]) for name, r in read_prerequisites(
+        checkpoint.parent.parent).items()}
+    capsys.readouterr()
 
     main([str(run), "--n-agents", "2", "8", "--episodes", "3"])
 
-    assert _cached_runs(solo_cache) == before, "a prerequisite trained again"
+    # by this process's own words and files: the cache is shared with the other xdist workers, which train into it
+    assert not re.search(r"\] (solo|expert) phase: ", capsys.readouterr().out), "a prerequisite trained again"
+    assert {name: (Path(r["path"]).stat().st_mtime_ns, r["sha256"]) for name, r in read_prerequisites(
+        checkpoint.parent.parent).items()} == recorded
     (out,) = run.glob("*/team_sizes")
     results = json.loads((out / "team_sizes.json").read_text())
     assert results["headline"] == "steps_to_complete"

@@ -171,7 +171,8 @@ def test_the_lane_reads_a_runs_solo_record_and_its_finished_state(tmp_path):
     with pytest.raises(FileNotFoundError, match=r"names the solo checkpoint .*, whose run record .*run.json is gone"):
         solo_run_record(experiment)  # not read as 0 frames
     (tmp_path / "cache" / "solo" / "key").mkdir(parents=True)
-    (tmp_path / "cache" / "solo" / "key" / "run.json").write_text(json.dumps({"frames": 600}))
+    (tmp_path / "cache" / "solo" / "key" / "run.json").write_text(json.dumps({"checkpoint": "run/checkpoints/checkpoint_600.pt",
+                                                                           "frames": 600}))
     assert solo_run_record(experiment)["frames"] == 600
     run = tmp_path / "run"
     run.mkdir()

@@ -18,12 +18,14 @@ from typing import Dict
 
 from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.checkpoints import load_checkpoint
-from benchmarl_mates.digests import ChangedInputError, file_record, tensors_sha256
+from benchmarl_mates.digests import ChangedInputError, file_record, is_sha256, tensors_sha256
 from benchmarl_mates.models.external_network import load_module
 
 PREREQUISITES_FILE = "prerequisites.json"
 #: the kinds of prerequisite checkpoints (the other entries are outside networks, by setting)
 CHECKPOINT_KINDS = ("solo", "expert")
+#: the fields of a record that are text where present (a checkpoint's ``path``, a network's ``source``, required)
+RECORD_TEXT = frozenset({"path", "source", "sha256", "state_sha256"})
 
 
 def checkpoint_record(checkpoint: str | Path) -> Dict:
@@ -55,7 +57,24 @@ def read_prerequisites(folder: str | Path) -> Dict[str, Dict]:
         records = json.loads(path.read_text())
     except ValueError as error:
         raise ChangedInputError(f"{path} cannot be read ({error}): restore it, or train the run again.") from None
-    return {k: {"path": v} if isinstance(v, str) else v for k, v in records.items()}
+    if not isinstance(records, dict):
+        raise ChangedInputError(f"{path} cannot be read (a {type(records).__name__}, not a record of each input by "
+                                "name): restore it, or train the run again.")
+    records = {k: {"path": v} if isinstance(v, str) else v for k, v in records.items()}
+    for name, record in records.items():
+        if not isinstance(record, dict):
+            raise ChangedInputError(f"{path} cannot be read ({name}: {record!r} is not a record): restore it, or "
+                                    "train the run again.")
+        needed = "path" if name in CHECKPOINT_KINDS else "source"
+        for field in sorted({needed} | (RECORD_TEXT & set(record))):
+            if not isinstance(record.get(field), str):
+                raise ChangedInputError(f"{path} cannot be read ({name}: its {field} is {record.get(field)!r}, not "
+                                        "text): restore it, or train the run again.")
+        for field in sorted({"sha256", "state_sha256"} & set(record)):
+            if not is_sha256(record[field]):
+                raise ChangedInputError(f"{path} cannot be read ({name}: its {field} is {record[field]!r}, not a "
+                                        "sha256 (64 hex digits)): restore it, or train the run again.")
+    return records
 
 
 def compare_inputs(recorded: Dict[str, Dict], rebuilt: Dict[str, Dict], where: str, fix: str) -> None:
@@ -72,7 +91,7 @@ def compare_inputs(recorded: Dict[str, Dict], rebuilt: Dict[str, Dict], where: s
                   "by its path, its content cannot be compared", flush=True)
             continue
         for key in digests:
-            if rebuilt[name].get(key) != record[key]:
+            if str(rebuilt[name].get(key)).lower() != record[key].lower():
                 shown = record.get("path") or record.get("source")
                 raise ChangedInputError(
                     f"{name} ({shown}) is not what the run was built on ({key} {record[key][:12]}... in {where}, "

@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import os
 import shutil
 from contextlib import contextmanager
 from importlib.metadata import version
@@ -27,7 +28,7 @@ from benchmarl.environments import task_config_registry
 from benchmarl.experiment import Experiment, ExperimentConfig
 
 from benchmarl_mates.checkpoints import CheckpointError
-from benchmarl_mates.digests import file_sha256
+from benchmarl_mates.digests import file_sha256, is_sha256
 from benchmarl_mates.machine import machine_facts
 from benchmarl_mates.models.solo_network import model_config_from_dict
 from benchmarl_mates.option_checks import check_algorithm, check_experiment, trained_frames
@@ -87,15 +88,55 @@ def spec_shapes(spec) -> Dict[str, List[int]]:
     return {"/".join(key): list(leaf.shape[1:]) for key, leaf in spec.items(True, True)}
 
 
+class RecordError(ValueError):
+    """A ``run.json`` that cannot be read as a prerequisite run's record; says which and why."""
+
+    def __init__(self, path: Path, why: str):
+        super().__init__(f"{path} cannot be read ({why})")
+
+
+#: the fields of ``run.json`` its readers rely on, and the type each must have
+_RECORD_TYPES = {"checkpoint": str, "checkpoint_sha256": str, "earlier_checkpoints": list, "key": dict,
+                 "observation": dict, "action": dict, "frames": int}
+
+
+def read_record(folder: Path) -> Dict[str, Any]:
+    """``folder``'s ``run.json``: the fields its readers rely on of their types, every
+    checkpoint it names (its own, ``earlier_checkpoints``') a path inside ``folder`` with a
+    sha256; :class:`RecordError` for any other (an unreadable file, a hand-edited one)."""
+    path = folder / MANIFEST
+    try:
+        record = json.loads(path.read_text())
+    except (OSError, ValueError) as error:
+        raise RecordError(path, type(error).__name__) from None
+    if not isinstance(record, dict):
+        raise RecordError(path, f"a {type(record).__name__}, not a record")
+    for name, kind in _RECORD_TYPES.items():
+        if name in record and (not isinstance(record[name], kind) or isinstance(record[name], bool)):
+            raise RecordError(path, f"its {name} is {record[name]!r}, not a {kind.__name__}")
+    if "checkpoint" not in record:
+        raise RecordError(path, "it names no checkpoint")
+    earlier = record.get("earlier_checkpoints", [])
+    for entry in [record, *earlier]:
+        if entry is not record and not (isinstance(entry, dict) and isinstance(entry.get("checkpoint"), str)):
+            raise RecordError(path, f"its earlier_checkpoints holds {entry!r}, not a checkpoint with its sha256")
+        if "checkpoint_sha256" in entry or entry is not record:
+            if not is_sha256(entry.get("checkpoint_sha256")):
+                raise RecordError(path, f"its checkpoint_sha256 of {entry['checkpoint']} is "
+                                        f"{entry.get('checkpoint_sha256')!r}, not a sha256 (64 hex digits)")
+        inside = os.path.normpath(entry["checkpoint"])
+        if os.path.isabs(inside) or inside == os.pardir or inside.startswith(os.pardir + os.sep):
+            raise RecordError(path, f"its checkpoint {entry['checkpoint']!r} lies outside {folder}")
+    return record
+
+
 def find_record(checkpoint: str | Path) -> Optional[Tuple[Path, Dict[str, Any]]]:
-    """The folder and ``run.json`` of the prerequisite run that wrote ``checkpoint`` (``None``
-    for a checkpoint of any other BenchMARL run, or an unreadable record)."""
-    for folder in list(Path(checkpoint).expanduser().resolve().parents)[:4]:
+    """The folder and ``run.json`` (:func:`read_record`) of the prerequisite run whose folder
+    holds ``checkpoint`` as named, links not followed (a link inside an entry is that entry's
+    file, compared with its record); ``None`` for a checkpoint of any other BenchMARL run."""
+    for folder in list(Path(os.path.abspath(Path(checkpoint).expanduser())).parents)[:4]:
         if (folder / MANIFEST).is_file():
-            try:
-                return folder, json.loads((folder / MANIFEST).read_text())
-            except ValueError:
-                return None
+            return folder, read_record(folder)
     return None
 
 
@@ -248,11 +289,9 @@ class PrerequisiteRun:
                                       f"files cannot be known by their content. {self.mismatch_fix}")
             return None
         try:
-            record = json.loads(manifest.read_text())
-            return self.folder / record["checkpoint"]
-        except (ValueError, KeyError, TypeError) as error:
-            raise CheckpointError(f"The {self.kind} cache entry's record {manifest} cannot be read "
-                                  f"({type(error).__name__}). {self.mismatch_fix}") from None
+            return self.folder / read_record(self.folder)["checkpoint"]
+        except RecordError as error:
+            raise CheckpointError(f"The {self.kind} cache entry's record {error}. {self.mismatch_fix}") from None
 
     def checkpoint(self) -> Path:
         """The run's checkpoint: reused from the cache (after waiting for another process
@@ -306,8 +345,8 @@ class PrerequisiteRun:
         """``[{"checkpoint", "checkpoint_sha256"}]`` the entry holds now (its own, and those it
         kept), as its record names them; none for an entry without a readable record."""
         try:
-            record = json.loads((self.folder / MANIFEST).read_text())
-        except (OSError, ValueError):
+            record = read_record(self.folder)
+        except RecordError:
             return []
         own = [{k: record[k] for k in ("checkpoint", "checkpoint_sha256")}] if "checkpoint_sha256" in record else []
         return own + list(record.get("earlier_checkpoints", []))

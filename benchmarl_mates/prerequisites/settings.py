@@ -6,6 +6,7 @@ then checked against the run, whatever door it came in by.
 from __future__ import annotations
 
 import dataclasses
+import os
 import random
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -26,7 +27,7 @@ from benchmarl_mates.digests import check_content
 from benchmarl_mates.losses import family_name
 from benchmarl_mates.option_checks import check_options
 from benchmarl_mates.prerequisites.cache import cache_setting, default_cache_dir
-from benchmarl_mates.prerequisites.run import find_record, MANIFEST, PrerequisiteRun
+from benchmarl_mates.prerequisites.run import find_record, MANIFEST, PrerequisiteRun, RecordError
 from benchmarl_mates.prerequisites.selection import check_selection
 
 
@@ -216,7 +217,10 @@ def check_prerequisite_checkpoint(
     """
     fix = fix or (f"Leave {kind}.checkpoint unset to train (or reuse) the matching {kind} run, or pass "
                   f"a checkpoint of {TRAINED_ON[kind]} and algorithm.")
-    found = find_record(checkpoint)
+    try:
+        found = find_record(checkpoint)
+    except RecordError as error:
+        raise CheckpointError(f"The {kind} checkpoint {checkpoint}'s record {error}. {fix}") from None
     if found is None:
         for group in groups:
             held = agents_held(checkpoint, group)
@@ -270,9 +274,10 @@ def _check_recorded_checkpoint(checkpoint: str, folder: Path, record: Dict[str, 
         raise CheckpointError(f"The {kind} record {folder / MANIFEST} holds no digest of its checkpoint (written by an "
                               f"earlier version), so {checkpoint} cannot be known by its content. {fix}")
     # the entry's own checkpoint, and those of the runs it replaced (kept for the runs built on them)
-    recorded = {(folder / str(r["checkpoint"])).resolve(): r["checkpoint_sha256"]
+    # (paths as named, links not followed: find_record)
+    recorded = {Path(os.path.abspath(folder / r["checkpoint"])): r["checkpoint_sha256"]
                 for r in [record, *record.get("earlier_checkpoints", [])]}
-    path = Path(checkpoint).expanduser().resolve()
+    path = Path(os.path.abspath(Path(checkpoint).expanduser()))
     if path not in recorded:
         raise CheckpointError(f"The {kind} checkpoint {checkpoint} is not one its record {folder / MANIFEST} "
                               f"describes ({', '.join(map(str, recorded))}). {fix}")

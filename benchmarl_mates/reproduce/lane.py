@@ -30,6 +30,7 @@ import yaml
 
 from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.prerequisites.record import PREREQUISITES_FILE, read_prerequisites
+from benchmarl_mates.prerequisites.run import read_record
 from benchmarl_mates.reproduce.job import read_status
 
 #: in a copied run folder: the package commit and the solo run's record
@@ -63,7 +64,7 @@ def solo_run_record(experiment: Path) -> Optional[Dict]:
     if not record.is_file():
         raise FileNotFoundError(f"{prerequisites} names the solo checkpoint {solo}, whose run record {record} is "
                                 "gone: restore the solo cache entry (its run.json) before reading or copying this run.")
-    return json.loads(record.read_text())
+    return read_record(record.parent)
 
 
 def finished(folder: Path) -> bool:
