@@ -15,6 +15,7 @@ one that needs the full unpickler (so could run code) is refused, not executed.
 from __future__ import annotations
 
 import pickle
+import re
 from functools import lru_cache
 from pathlib import Path
 from typing import Dict, Iterable, List, Optional, Sequence, Tuple
@@ -43,16 +44,19 @@ def load_checkpoint(checkpoint: str | Path, fix: str = UNNAMED_FIX) -> dict:
     the caller asks the user to do, naming the setting that gave the path (e.g. "point
     solo.checkpoint at ... or leave it unset"), or, for a cache entry, what the cache does."""
     path = Path(checkpoint).expanduser()
+    if path.is_dir():
+        raise CheckpointError(f"{path} is a folder, not a checkpoint file: {fix}.")
     if not path.is_file():
         raise CheckpointError(f"Checkpoint not found: {path}: {fix}.")
     try:
         state = _load(str(path), path.stat().st_mtime)
     except pickle.UnpicklingError as error:
+        # torch's refusal ends with its reason (an object that needs code, bytes it cannot read), after advice not taken here
+        reason = re.search(r"WeightsUnpickler error:\s*(.*)", str(error))
+        reason = (reason.group(1) if reason else str(error)).strip().splitlines()[0].split(" was not an allowed")[0]
         raise CheckpointError(
-            f"{path} cannot be read as plain tensors (torch.load weights_only=True refused "
-            f"it: {str(error).splitlines()[0]}). It is not loaded, because reading it would "
-            f"run code from the file: {fix}."
-        ) from None
+            f"{path} cannot be read as plain tensors (torch.load with weights_only=True: {reason}). It is not read any "
+            f"other way, because that could run code from the file: {fix}.") from None
     except Exception as error:  # other bytes fail torch.load in many ways (EOFError, IndexError, RuntimeError...)
         raise CheckpointError(
             f"{path} is not a readable checkpoint ({type(error).__name__}: "
@@ -61,6 +65,9 @@ def load_checkpoint(checkpoint: str | Path, fix: str = UNNAMED_FIX) -> dict:
     if not isinstance(state, dict):
         raise CheckpointError(f"{path} holds a {type(state).__name__}, not a BenchMARL checkpoint (a dict of "
                               f"states): {fix}.")
+    if not any(isinstance(k, str) and k.startswith("loss_") for k in state):
+        raise CheckpointError(f"{path} is not a BenchMARL experiment checkpoint (no 'loss_<group>' entry among "
+                              f"{sorted(map(str, state))[:5]}): {fix}.")
     return state
 
 
@@ -68,10 +75,6 @@ def _loss_state(checkpoint: str | Path, group: str) -> Dict[str, torch.Tensor]:
     """The checkpoint's ``loss_<group>`` state dict; refuses a file that has none."""
     state = load_checkpoint(checkpoint)
     losses = sorted(k for k in state if isinstance(k, str) and k.startswith("loss_"))
-    if not losses:
-        raise CheckpointError(
-            f"{checkpoint} is not a BenchMARL experiment checkpoint (no 'loss_<group>' entry)."
-        )
     if f"loss_{group}" not in state:
         raise CheckpointError(
             f"Checkpoint {checkpoint} has no agent group '{group}' (it has "

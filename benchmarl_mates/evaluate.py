@@ -198,7 +198,14 @@ def rebuilt_run(overrides: List[str], config_name: str, checkpoint: Path) -> Exp
            "every input")
     with training_forbidden(f"rebuilding the run of {checkpoint} trains nothing: its {PREREQUISITES_FILE} "
                             f"(in {folder}) names no such checkpoint; restore that file, or train the run again"):
-        experiment = experiment_from_overrides(overrides, config_name)
+        try:
+            experiment = experiment_from_overrides(overrides, config_name)
+        except (ChangedInputError, CheckpointError):
+            raise
+        except ValueError as error:  # a setting the records gave (run_overrides) that does not compose
+            raise ChangedInputError(f"The run of {checkpoint} does not build again from what it recorded (its .hydra "
+                                    f"folder and {folder / PREREQUISITES_FILE}): {error} Restore them, or train the run "
+                                    "again.") from None
     compare_inputs(read_prerequisites(folder), read_prerequisites(experiment.folder_name), str(folder / PREREQUISITES_FILE),
                    fix)
     load_policy(experiment, checkpoint)

@@ -215,7 +215,8 @@ def test_a_checkpoint_that_would_run_code_is_refused_not_executed(tmp_path, unto
 
     crafted = tmp_path / "crafted.pt"
     crafted.write_bytes(pickle.dumps({"loss_agents": Payload()}))
-    with pytest.raises(CheckpointError, match="weights_only=True refused it.*would run code"):
+    with pytest.raises(CheckpointError, match=r"crafted.pt cannot be read as plain tensors \(torch.load with weights_only=True: "
+                                              r".*\)\. It is not read any other way, because that could run code from the file"):
         experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.checkpoint={crafted}"))
     assert not marker.exists()
 
@@ -400,6 +401,7 @@ def _copy_of(trained_cache, tmp_path):
                             r"sha256 \(64 hex digits\)\)"),
     ("record of a list", r"run.json cannot be read \(a list, not a record\)"),
     ("checkpoint linked to another entry's", r"checkpoint_1200.pt is not the file its record .*run.json records"),
+    ("record of another run", r"The solo cache entry's record .*run.json is another run's: its key differs in seed\."),
 ])
 def test_a_faulty_cache_entry_is_refused_naming_it_and_solo_retrain_replaces_it(tmp_path, trained_cache, monkeypatch,
                                                                                  fault, message):
@@ -438,6 +440,8 @@ def test_a_faulty_cache_entry_is_refused_naming_it_and_solo_retrain_replaces_it(
         edited = json.loads(record.read_text())
         if fault == "checkpoint outside the entry":
             edited["checkpoint"] = "/etc/passwd"
+        elif fault == "record of another run":  # as another seed's entry copied in: its own checkpoint and digest
+            edited["key"]["seed"] = 1
         elif fault == "record of a list":
             edited = [edited]
         else:
@@ -740,18 +744,32 @@ def test_a_users_unreadable_checkpoint_is_told_to_point_elsewhere_not_to_delete_
 
 @pytest.mark.parametrize("content,message", [
     (b"the weights the run was built on", r"is not a readable checkpoint \(IndexError"),  # torch.load's own, bare before
+    (bytes(range(256)) * 8, r"cannot be read as plain tensors \(torch.load with weights_only=True: Unsupported operand \d+\)\. "
+                            r"It is not read any other way, because that could run code from the file: point solo"),
     ("tensor", r"holds a Tensor, not a BenchMARL checkpoint \(a dict of states\): point solo.checkpoint elsewhere\.$"),
+    ("folder", r"checkpoint_1.pt is a folder, not a checkpoint file: point solo.checkpoint elsewhere\.$"),
+    ("dict", r"is not a BenchMARL experiment checkpoint \(no 'loss_<group>' entry among \['a'\]\): point solo"),
+    ("code", r"cannot be read as plain tensors \(torch.load with weights_only=True: Unsupported global: GLOBAL "
+             r"argparse.Namespace\)\. It is not read any other way, because that could run code from the file: point "
+             r"solo.checkpoint elsewhere\.$"),
 ])
 def test_a_file_torch_cannot_read_as_a_checkpoint_is_refused_in_one_line(tmp_path, content, message):
+    """Whatever the file holds, one line naming it, what it is, and the fix; never torch's
+    advice to load it with weights_only=False."""
+    import argparse
+
     from benchmarl_mates.checkpoints import load_checkpoint
 
     path = tmp_path / "checkpoint_1.pt"
-    if content == "tensor":
-        torch.save(torch.zeros(3), path)
-    else:
+    if isinstance(content, bytes):
         path.write_bytes(content)
-    with pytest.raises(CheckpointError, match=message):
+    elif content == "folder":
+        path.mkdir()
+    else:
+        torch.save({"tensor": torch.zeros(3), "dict": {"a": 1}, "code": {"loss_agents": argparse.Namespace()}}[content], path)
+    with pytest.raises(CheckpointError, match=message) as error:
         load_checkpoint(path, fix="point solo.checkpoint elsewhere")
+    assert "weights_only` set to `False`" not in str(error.value) and "\n" not in str(error.value)
 
 
 def test_the_evaluator_names_a_recorded_prerequisite_that_is_gone(tmp_path):
@@ -786,7 +804,7 @@ _UNREADABLE = r": restore it, or train the run again\.$"
                             r"\(64 hex digits\)\)" + _UNREADABLE),
     ("no path", r"prerequisites.json cannot be read \(solo: its path is None, not text\)" + _UNREADABLE),
     ("a list", r"prerequisites.json cannot be read \(a list, not a record of each input by name\)" + _UNREADABLE),
-    ("digest in capitals", r"Checkpoint not found|is not a readable checkpoint|cannot be read as plain tensors"),
+    ("digest in capitals", r"solo.pt is not a readable checkpoint"),
 ])
 def test_the_evaluator_refuses_a_recorded_checkpoint_by_its_digest(tmp_path, fault, message):
     """A checkpoint recorded with its sha256 is compared before the run is rebuilt, by the same

@@ -119,6 +119,23 @@ def test_the_loaded_policy_is_the_trained_one_at_another_team_size(tmp_path, mat
         assert torch.equal(loaded[name], saved[name]), name
 
 
+def test_records_that_do_not_compose_are_refused_naming_them_not_a_setting_never_given(tmp_path, mates_run, capsys):
+    """prerequisites.json becomes settings of the rebuilt run; an entry added by hand that does
+    not compose with them (an outside critic beside the solo checkpoint) is refused in one
+    line naming the records, not as a setting the user never gave."""
+    run = tmp_path / "run"
+    shutil.copytree(mates_run, run)
+    (record,) = run.rglob("prerequisites.json")
+    entries = json.loads(record.read_text())
+    entries["solo.critic"] = {"source": "mypkg.mod:make", "state_sha256": "0" * 64}
+    record.write_text(json.dumps(entries))
+    with pytest.raises(SystemExit):
+        main([str(run), "--n-agents", "2", "--episodes", "1"])
+    error = capsys.readouterr().err.strip().splitlines()[-1]
+    assert re.search(r"error: The run of .*checkpoint_\d+.pt does not build again from what it recorded \(its .hydra "
+                     r"folder and .*prerequisites.json\): .*solo.critic.* Restore them, or train the run again\.$", error), error
+
+
 def test_a_method_without_training_is_evaluated_from_overrides(tmp_path):
     results = evaluate_team_sizes(
         ["algorithm=ippo", "model=random", "task=vmas/navigation", "experiment=ci"],

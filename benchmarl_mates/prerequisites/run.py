@@ -279,7 +279,9 @@ class PrerequisiteRun:
 
     def cached_checkpoint(self) -> Optional[Path]:
         """The checkpoint the entry's record names, or ``None`` (not cached). An unreadable
-        or missing record is refused here; the checkpoint is compared with the record by the caller
+        or missing record is refused here, and one whose key is not this run's (the entry's
+        folder is named for the key: a record that holds another is another run's, copied or
+        linked in); the checkpoint is compared with the record by the caller
         (``settings.check_prerequisite_checkpoint``, its digest first): gone, damaged or
         replaced, it is refused the same way."""
         manifest = self.folder / MANIFEST
@@ -289,9 +291,16 @@ class PrerequisiteRun:
                                       f"files cannot be known by their content. {self.mismatch_fix}")
             return None
         try:
-            return self.folder / read_record(self.folder)["checkpoint"]
+            record = read_record(self.folder)
         except RecordError as error:
             raise CheckpointError(f"The {self.kind} cache entry's record {error}. {self.mismatch_fix}") from None
+        ours = json.loads(json.dumps(self.key_fields()))  # as the record holds it
+        if record.get("key") != ours:
+            theirs = record.get("key") or {}
+            differing = sorted(k for k in set(theirs) | set(ours) if theirs.get(k) != ours.get(k))
+            raise CheckpointError(f"The {self.kind} cache entry's record {manifest} is another run's: its key differs "
+                                  f"in {', '.join(differing)}. {self.mismatch_fix}")
+        return self.folder / record["checkpoint"]
 
     def checkpoint(self) -> Path:
         """The run's checkpoint: reused from the cache (after waiting for another process
