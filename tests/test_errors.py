@@ -772,17 +772,22 @@ def test_a_file_torch_cannot_read_as_a_checkpoint_is_refused_in_one_line(tmp_pat
     assert "weights_only` set to `False`" not in str(error.value) and "\n" not in str(error.value)
 
 
-def test_the_evaluator_names_a_recorded_prerequisite_that_is_gone(tmp_path):
-    import json
-
-    from benchmarl_mates.evaluate import run_overrides
-
+def _recorded_run(tmp_path):
+    """The experiment folder of a MATES run's Hydra record (IPPO, Navigation), nothing trained:
+    what the evaluator reads before it rebuilds a run."""
     folder = tmp_path / "run" / "experiment"
     (tmp_path / "run" / ".hydra").mkdir(parents=True)
     folder.mkdir()
     (tmp_path / "run" / ".hydra" / "overrides.yaml").write_text("- algorithm=ippo\n- task=vmas/navigation\n- model=mates\n")
     (tmp_path / "run" / ".hydra" / "hydra.yaml").write_text(
         "hydra:\n  job:\n    config_name: config\n  runtime:\n    choices:\n      algorithm: ippo\n      task: vmas/navigation\n")
+    return folder
+
+
+def test_the_evaluator_names_a_recorded_prerequisite_that_is_gone(tmp_path):
+    from benchmarl_mates.evaluate import run_overrides
+
+    folder = _recorded_run(tmp_path)
     (folder / "prerequisites.json").write_text(json.dumps({"solo": str(tmp_path / "gone.pt")}))
     with pytest.raises(CheckpointError, match=r"Checkpoint not found: .*gone.pt: it is the solo checkpoint this run was built on "
                                               r"\(recorded in .*prerequisites.json\); the run is rebuilt from it, so restore the file"):
@@ -815,12 +820,7 @@ def test_the_evaluator_refuses_a_recorded_checkpoint_by_its_digest(tmp_path, fau
     from benchmarl_mates.digests import ChangedInputError, file_record
     from benchmarl_mates.evaluate import run_overrides
 
-    folder = tmp_path / "run" / "experiment"
-    (tmp_path / "run" / ".hydra").mkdir(parents=True)
-    folder.mkdir()
-    (tmp_path / "run" / ".hydra" / "overrides.yaml").write_text("- algorithm=ippo\n- task=vmas/navigation\n- model=mates\n")
-    (tmp_path / "run" / ".hydra" / "hydra.yaml").write_text(
-        "hydra:\n  job:\n    config_name: config\n  runtime:\n    choices:\n      algorithm: ippo\n      task: vmas/navigation\n")
+    folder = _recorded_run(tmp_path)
     solo = tmp_path / "solo.pt"
     solo.write_bytes(b"the weights the run was built on")
     record = file_record(solo)
