@@ -57,8 +57,8 @@ def comparisons():
          {"RQ1": pogema30k, "RQ2": pogema30k, "RQ3": pogema30k_ablations, "RQ4": pogema30k}),
         ("ISAC vmas/navigation", "ISAC Navigation, 600k (RQ3, RQ4: 60k)", "steps_to_complete", "isac_fig3", "isac_fig4",
          {"RQ1": isac600k, "RQ2": isac600k}),
-        ("ISAC vmas/discovery_lidar", "ISAC Discovery, 600k (RQ1, RQ3: 60k)", "targets_covered", "isac_fig3",
-         "isac_fig4", {"RQ2": isac_discovery600k, "RQ4": isac_discovery600k}),
+        ("ISAC vmas/discovery_lidar", "ISAC Discovery, 600k (RQ3: 60k)", "targets_covered", "isac_fig3",
+         "isac_fig4", {"RQ1": isac_discovery600k, "RQ2": isac_discovery600k, "RQ4": isac_discovery600k}),
     ]
     for cell, label, metric, baselines, ablations, longer in cells:
         def sides(question, folder, *methods):
