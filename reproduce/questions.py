@@ -50,6 +50,7 @@ def comparisons():
     # the solo budget chosen by measurement (measured/long_isac_discovery/solo_budget.md) names every method there
     isac_discovery600k = ("long_isac_discovery", "ISAC vmas/discovery_lidar, 600,000 frames",
                           " (solo.select=best_headline, solo.experiment.max_n_frames=1920000)")
+    isac_discovery600k_ablations = ("long_isac_discovery/fig4", *isac_discovery600k[1:])
     cells = [
         ("IPPO vmas/discovery_lidar", "IPPO Discovery, 600k (RQ3, RQ4: 60k)", "targets_covered", "discovery_ippo_fig3",
          "discovery_ippo_fig4", {"RQ1": discovery600k, "RQ2": discovery600k}),
@@ -57,8 +58,9 @@ def comparisons():
          {"RQ1": pogema30k, "RQ2": pogema30k, "RQ3": pogema30k_ablations, "RQ4": pogema30k}),
         ("ISAC vmas/navigation", "ISAC Navigation, 600k (RQ3, RQ4: 60k)", "steps_to_complete", "isac_fig3", "isac_fig4",
          {"RQ1": isac600k, "RQ2": isac600k}),
-        ("ISAC vmas/discovery_lidar", "ISAC Discovery, 600k (RQ3: 60k)", "targets_covered", "isac_fig3",
-         "isac_fig4", {"RQ1": isac_discovery600k, "RQ2": isac_discovery600k, "RQ4": isac_discovery600k}),
+        ("ISAC vmas/discovery_lidar", "ISAC Discovery, 600k", "targets_covered", "isac_fig3", "isac_fig4",
+         {"RQ1": isac_discovery600k, "RQ2": isac_discovery600k, "RQ3": isac_discovery600k_ablations,
+          "RQ4": isac_discovery600k}),
     ]
     for cell, label, metric, baselines, ablations, longer in cells:
         def sides(question, folder, *methods):
