@@ -53,27 +53,27 @@ def read_prerequisites(folder: str | Path) -> Dict[str, Dict]:
     path = Path(folder) / PREREQUISITES_FILE
     if not path.is_file():
         return {}
+
+    def unreadable(why: str) -> ChangedInputError:
+        return ChangedInputError(f"{path} cannot be read ({why}): restore it, or train the run again.")
+
     try:
         records = json.loads(path.read_text())
     except ValueError as error:
-        raise ChangedInputError(f"{path} cannot be read ({error}): restore it, or train the run again.") from None
+        raise unreadable(str(error)) from None
     if not isinstance(records, dict):
-        raise ChangedInputError(f"{path} cannot be read (a {type(records).__name__}, not a record of each input by "
-                                "name): restore it, or train the run again.")
+        raise unreadable(f"a {type(records).__name__}, not a record of each input by name")
     records = {k: {"path": v} if isinstance(v, str) else v for k, v in records.items()}
     for name, record in records.items():
         if not isinstance(record, dict):
-            raise ChangedInputError(f"{path} cannot be read ({name}: {record!r} is not a record): restore it, or "
-                                    "train the run again.")
+            raise unreadable(f"{name}: {record!r} is not a record")
         needed = "path" if name in CHECKPOINT_KINDS else "source"
         for field in sorted({needed} | (RECORD_TEXT & set(record))):
             if not isinstance(record.get(field), str):
-                raise ChangedInputError(f"{path} cannot be read ({name}: its {field} is {record.get(field)!r}, not "
-                                        "text): restore it, or train the run again.")
+                raise unreadable(f"{name}: its {field} is {record.get(field)!r}, not text")
         for field in sorted({"sha256", "state_sha256"} & set(record)):
             if not is_sha256(record[field]):
-                raise ChangedInputError(f"{path} cannot be read ({name}: its {field} is {record[field]!r}, not a "
-                                        "sha256 (64 hex digits)): restore it, or train the run again.")
+                raise unreadable(f"{name}: its {field} is {record[field]!r}, not a sha256 (64 hex digits)")
     return records
 
 
