@@ -22,9 +22,6 @@ from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf
 
 from benchmarl.environments import task_config_registry
-from benchmarl.hydra_config import (
-    load_algorithm_config_from_hydra, load_experiment_config_from_hydra, load_model_config_from_hydra,
-)
 
 from benchmarl_mates.compose import compose_config
 from benchmarl_mates.hydra_callbacks import check_job_task
@@ -67,19 +64,19 @@ def run_checks(overrides: Sequence[str]) -> None:
     torch.manual_seed(0)  # the random actions: the same check prints the same numbers
     try:
         config = compose_config([*defaults, *overrides])
-        check_job_task(config)  # the method, the algorithm on the task, the task's fields
+        # the method, the algorithm on the task, the task's fields, and the run's plan: its own option checks
+        plan = check_job_task(config)
         name = config.hydra.runtime.choices.task
         profile = profile_of(name)
-        # the run's own option checks: the experiment's, the algorithm's, the models' (made as the run makes them)
-        algorithm_config = load_algorithm_config_from_hydra(config.algorithm)
-        experiment_config = load_experiment_config_from_hydra(config.experiment)
-        check_experiment(experiment_config)
-        check_algorithm(algorithm_config)
-        trained_frames(experiment_config, algorithm_config.on_policy())
-        for node in ("model", "critic_model"):
-            load_model_config_from_hydra(config[node])
+        algorithm_config, experiment_config = plan.algorithm_config, plan.built.config
+        if not plan.checked:  # BenchMARL's own algorithm: the option checks of a MATES run on its numbers
+            check_experiment(experiment_config)
+            check_algorithm(algorithm_config)
+            trained_frames(experiment_config, algorithm_config.on_policy())
     except (ValueError, TypeError, ConfigCompositionException) as error:
         raise CheckFailed(str(error).splitlines()[0]) from None
+    for note in plan.notes:
+        _say(f"note: {note}")
     task_config = OmegaConf.to_container(config.task, resolve=True)
     task = task_config_registry[name].get_task(task_config)
     algorithm = config.hydra.runtime.choices.algorithm

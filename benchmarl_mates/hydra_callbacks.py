@@ -18,13 +18,15 @@ from omegaconf import DictConfig, OmegaConf
 from benchmarl_mates.algorithms.task_fit import check_algorithm_task
 from benchmarl_mates.methods import check_method_algorithm, METHODS
 from benchmarl_mates.option_checks import check_option
+from benchmarl_mates.plan import plan_of, RunPlan
 from benchmarl_mates.tasks.registry import check_task_config
 
 
-def check_job_task(config: DictConfig) -> None:
+def check_job_task(config: DictConfig) -> RunPlan:
     """The method under the algorithm, the algorithm on the task (for this package's
     methods), then the task's profile check on ``task.*``, of a job config (with its
-    ``hydra`` node), and the seed."""
+    ``hydra`` node), the seed, and the run's plan (``plan.py``): its option checks, and an
+    option nothing reads refused (said, in a reproduce job: a sweep sets some for every method)."""
     choices = config.hydra.runtime.choices
     check_method_algorithm(choices.model, choices.algorithm)
     if choices.model in METHODS and not choices.model.startswith("layers/"):
@@ -37,6 +39,14 @@ def check_job_task(config: DictConfig) -> None:
             check_class_names(node, config[node])
     if "seed" in config:  # BenchMARL seeds numpy and torch with it first thing in Experiment
         check_option("seed", config.seed, "seed")
+    plan = plan_of(config)
+    if "reproduce" not in config:
+        plan.refuse_unread()
+        return plan
+    for option, why in plan.unread().items():  # a sweep gives some settings to every method
+        print(f"[benchmarl-mates] {option}={plan.values[option]}: not read by this run ({why}); the figures leave "
+              "it out of the method's name", flush=True)
+    return plan
 
 
 def check_runs_here(experiment: DictConfig) -> None:

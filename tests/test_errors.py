@@ -1347,7 +1347,7 @@ def test_the_evaluator_takes_an_outside_policy_by_its_recorded_content(tmp_path,
     save(0)
     run = tmp_path / "run"
     subprocess.run([sys.executable, "-m", "benchmarl.run", "algorithm=ippo", "task=vmas/navigation", "experiment=ci",
-                    "model=mates_nh", "solo.policy=actor.pt", f"hydra.run.dir={run}"],
+                    "model=mates", "solo.policy=actor.pt", f"hydra.run.dir={run}"],
                    cwd=tmp_path, check=True, capture_output=True, timeout=900, env=dict(os.environ))
     checkpoint = latest_checkpoint(run)
     elsewhere = tmp_path / "elsewhere"
@@ -1363,11 +1363,12 @@ def test_the_evaluator_takes_an_outside_policy_by_its_recorded_content(tmp_path,
         evaluate_team_sizes(overrides, checkpoint, [2], 1, seed=1000, config_name=config_name)
 
 
-def test_a_solo_setting_for_a_method_without_a_solo_network_is_said_not_read(tmp_path, untouched, capsys):
-    """A scale or sweep may set solo.* for every method: where no solo network is read, one
-    line says so (and nothing trains for it)."""
-    experiment_from_overrides(ci_overrides(tmp_path, "adapter_only", "vmas/navigation", "solo.select=best"))
-    assert "solo (select=best): this method holds no solo network, so no solo setting is read" in capsys.readouterr().out
+def test_a_solo_setting_for_a_method_without_a_solo_network_is_refused_by_a_run(tmp_path, untouched):
+    """A run given solo.* that nothing of it reads is refused before training (a sweep that
+    sets it for every method is said so instead: tests/test_plan.py)."""
+    with pytest.raises(ValueError, match=r"^solo.select=best: nothing in this run reads it \(no solo phase runs: "
+                                         r"Adapter-only loads no solo weights\), so it would change nothing. Drop it.$"):
+        experiment_from_overrides(ci_overrides(tmp_path, "adapter_only", "vmas/navigation", "solo.select=best"))
 
 
 @pytest.mark.parametrize("changes,message", [
@@ -1426,21 +1427,25 @@ def test_a_plugins_metric_profile_is_checked_before_its_solo_phase(tmp_path, unt
 
 def test_the_aggregate_never_pools_runs_of_other_task_settings():
     """Seed-0 runs trained with 3 and with 5 agents are two cells, not one "MATES, seed 0";
-    a setting every run of a cell shares names nothing."""
+    a run given 3 and one that composed 3 by default are one; a setting every run of a cell
+    shares names nothing."""
+    from omegaconf import OmegaConf
+
     from benchmarl_mates.reproduce.aggregate import Run, name_differing_settings
 
-    def run(agents):
-        made = Run.__new__(Run)  # only what a cell's name reads
+    def run(agents, composed):
+        made = Run.__new__(Run)  # only what a cell's and a method's names read
         made.algorithm, made.task, made.budget, made.settings_named = "ippo", "vmas/navigation", "", ""
+        made.base_method, made.adapter_start, made.read_settings, made.method_named, made.written = "MATES", [], {}, [], {}
         made.task_settings = {"task.n_agents": agents} if agents else {}
+        made.config = OmegaConf.create({"task": {"n_agents": composed}})
         return made
 
-    three, five, again, default = run("3"), run("5"), run("3"), run(None)
+    three, five, again, default = run("3", 3), run("5", 5), run("3", 3), run(None, 3)
     name_differing_settings([three, five, again, default])
-    assert three.cell == again.cell == "IPPO vmas/navigation, task.n_agents=3"
+    assert three.cell == again.cell == default.cell == "IPPO vmas/navigation, task.n_agents=3"
     assert five.cell == "IPPO vmas/navigation, task.n_agents=5"
-    assert default.cell == "IPPO vmas/navigation, task.n_agents=default"
-    alike = [run("8"), run("8")]
+    alike = [run("8", 8), run("8", 8)]
     name_differing_settings(alike)
     assert {r.cell for r in alike} == {"IPPO vmas/navigation"}
 

@@ -125,7 +125,7 @@ def test_aggregate_pools_seeds_into_the_table_and_figure(tmp_path):
 
 
 def test_a_run_with_overrides_beyond_its_place_is_labelled_as_a_variant(tmp_path):
-    from benchmarl_mates.reproduce.aggregate import Run
+    from benchmarl_mates.reproduce.aggregate import name_differing_settings, Run
 
     def run(*overrides, placed=("algorithm=ippo", "task=vmas/navigation"), scale="mini"):
         folder = tmp_path / str(len(list(tmp_path.iterdir())))
@@ -139,11 +139,17 @@ def test_a_run_with_overrides_beyond_its_place_is_labelled_as_a_variant(tmp_path
         (folder / "status.json").write_text(json.dumps({"experiment": str(folder)}))
         return Run(folder)
 
-    assert run("model=mates", "model.adapter_init=identity", "seed=2").method == "MATES (identity)"
+    plain = run("model=mates", "model.adapter_init=identity", "seed=2")
+    assert plain.method == "MATES (identity)"
     tried = run("model=mates", "model.adapter_init=identity", "algorithm.entropy_coef=0.01",
                 "+solo.algorithm.entropy_coef=0.0", "seed=0")
+    name_differing_settings([plain, tried])  # a method is named by what its runs read and do not share
     assert tried.method == "MATES (identity, algorithm.entropy_coef=0.01, solo.algorithm.entropy_coef=0.0)"
     assert tried.base_method == "MATES" and tried.seed == 0 and tried.is_try
+    assert plain.method == "MATES (identity)" and not plain.is_try
+    alone = run("model=mates", "model.adapter_init=identity", "algorithm.entropy_coef=0.01", "seed=1")
+    name_differing_settings([alone])  # a setting every run of the method shares names nothing
+    assert alone.method == "MATES (identity)" and not alone.is_try
     assert run("model=solo", "seed=0").method == "Solo"
     assert not run("model=mates", "model.adapter_init=plain", "seed=1").is_try
     # launched without algorithm= and task=: placed by what it composed (the reproduce defaults)

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any, Callable, Dict, Optional
+from typing import Any, Callable, Dict, List, Optional
 
 from omegaconf import OmegaConf
 
@@ -144,11 +144,11 @@ def _shown(value: Any) -> str:
     return str(value).lower() if isinstance(value, bool) else str(value)
 
 
-def check_scopes(facts: RunFacts) -> None:
+def check_scopes(facts: RunFacts) -> List[str]:
     """Refuses an option set where it means nothing or at a value that switches learning off,
-    says the lines of those that stay allowed, and refuses a key the algorithm's config does
+    returns the lines to say of those that stay allowed, and refuses a key the algorithm's config does
     not have (``+algorithm.<key>``), naming where it means something."""
-    fields = {f.name for f in dataclasses.fields(facts.config)}
+    fields, lines = {f.name for f in dataclasses.fields(facts.config)}, []
     for key in sorted(set(vars(facts.config)) - fields):
         scope = OPTION_SCOPES.get(f"algorithm.{key}") or OPTION_SCOPES.get(f"{key}.*")
         where = f": it means something only {scope.where}" if scope else ""
@@ -161,7 +161,7 @@ def check_scopes(facts: RunFacts) -> None:
         name = option.replace(".*", "")
         if not scope.applies(facts):
             if scope.unread:
-                print(f"[benchmarl-mates] {name} ({_shown(value)}): {scope.unread}", flush=True)
+                lines.append(f"{name} ({_shown(value)}): {scope.unread}")
                 continue
             raise ValueError(f"{name}={_shown(value)}: it means something only {scope.where}, not under "
                              f"{facts.algorithm} with this method. Drop it.")
@@ -170,4 +170,5 @@ def check_scopes(facts: RunFacts) -> None:
             raise ValueError(f"{name}={_shown(value)} {reason}")
         line = scope.said(value, facts) if scope.said else None
         if line:
-            print(f"[benchmarl-mates] {line}", flush=True)
+            lines.append(line)
+    return lines

@@ -24,15 +24,16 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple
 
 from benchmarl.algorithms import algorithm_config_registry
-from benchmarl.models import MlpConfig
 
 from benchmarl_mates.algorithms.common import MATES_CONFIGS, MatesAlgorithm
 from benchmarl_mates.algorithms.option_scope import check_scopes, RunFacts
 from benchmarl_mates.algorithms.pegmarl import PegMarl, PegMarlSettings
 from benchmarl_mates.algorithms.r2bc import R2bc, R2bcSettings
 from benchmarl_mates.algorithms.task_fit import check_algorithm_task
-from benchmarl_mates.losses import CENTRALISED_CRITIC, DESCRIPTIONS
+from benchmarl_mates.losses import CENTRALISED_CRITIC, DESCRIPTIONS, SOLO_CRITIC
+from benchmarl_mates.models.critic_mlp import CriticMlpConfig
 from benchmarl_mates.models.external_network import EXTERNAL
+from benchmarl_mates.models.mates import MatesFields
 from benchmarl_mates.models.roles import SoloBackedConfig
 from benchmarl_mates.option_checks import check_algorithm, check_experiment, check_option, settings_from, trained_frames
 from benchmarl_mates.prerequisites.demonstrations import Demonstrations
@@ -119,6 +120,14 @@ class PrerequisiteStep:
             self.attach_callbacks(profile_of(name).callbacks())
 
     def check_options(self) -> None:
+        for line in self.check_settings():
+            print(f"[benchmarl-mates] {line}", flush=True)
+        check_restored_run(self.experiment)
+
+    def check_settings(self) -> List[str]:
+        """The run's options, on its configs alone (the plan runs this too, before the job):
+        the experiment's, the algorithm's, the behaviours' fields, the critic's widths, the
+        settings nodes, the frames, the option scopes; the lines to say, or ``ValueError``."""
         experiment = self.experiment
         check_experiment(experiment.config)
         check_algorithm(self.config)
@@ -128,11 +137,16 @@ class PrerequisiteStep:
         for prefix, config in (("model", experiment.model_config), ("critic_model", experiment.critic_model_config)):
             if hasattr(config, "num_cells"):  # BenchMARL's MLP as a centralised critic
                 check_option(f"{prefix}.num_cells", config.num_cells, "widths", example="[256, 256]")
-        check_restored_run(experiment)
         self.solo = settings_from("solo", RunSettings, self.config.solo)
+        critic = experiment.critic_model_config
+        if (self.solo.policy and not self.solo.critic and isinstance(critic, MatesFields) and not critic.random_backbone
+                and not critic.train_head and self.description.critic == SOLO_CRITIC):
+            raise ValueError(f"solo.policy={self.solo.policy} without solo.critic: the critic is BenchMARL's MLP "
+                             "from scratch, so MATES-NH (the solo critic with its value head frozen) would be MATES. "
+                             "Give the policy's critic (solo.critic=...), or use model=mates.")
         trained_frames(experiment.config, self.config.on_policy())
-        check_scopes(RunFacts(algorithm_name(self.config), self.description, self.config, experiment,
-                              reads_solo=bool(self.solo_backed()) or self.reads_solo_phase))
+        return check_scopes(RunFacts(algorithm_name(self.config), self.description, self.config, experiment,
+                                     reads_solo=bool(self.solo_backed()) or self.reads_solo_phase))
 
     def prepare_own(self, task: str) -> None:
         """What a baseline needs beyond the solo network (none here)."""
@@ -155,9 +169,11 @@ class PrerequisiteStep:
             if self.solo.critic:
                 critic.backbone = self.outside_network("solo.critic", self.solo.critic)
                 return
-            self.experiment.critic_model_config = MlpConfig.get_from_yaml()
+            # a new config: BenchMARL's MLP, at the learning rate the critic was given (critic_model.lr)
+            self.experiment.critic_model_config = dataclasses.replace(CriticMlpConfig.get_from_yaml(), lr=critic.lr)
             print(f"[benchmarl-mates] solo.policy={self.solo.policy} came without a critic (solo.critic unset): the "
-                  "critic is BenchMARL's MLP (layers/mlp), trained from scratch", flush=True)
+                  "critic is BenchMARL's MLP (layers/mlp), trained from scratch at critic_model.lr="
+                  f"{'experiment.lr' if critic.lr is None else critic.lr}", flush=True)
         elif self.solo.critic:
             which = ("centralised, BenchMARL's own from scratch" if self.description.critic == CENTRALISED_CRITIC
                      else "none: the policy is the Q-network")
@@ -341,9 +357,9 @@ class PegMarlStep(PrerequisiteStep):
 
     reads_solo_phase = True
 
-    def check_options(self) -> None:
+    def check_settings(self) -> List[str]:
         self.settings = settings_from("pegmarl", PegMarlSettings, self.config.pegmarl)  # before the solo phase
-        super().check_options()
+        return super().check_settings()
 
     def prepare_own(self, task: str) -> None:
         checkpoint = self.solo_checkpoint(task)
@@ -360,15 +376,16 @@ class R2bcStep(PrerequisiteStep):
     """R2BC's step: its settings first, then its expert, Classic MARL of this run's
     algorithm on the team's task (trained now or reused; ``expert.*``)."""
 
-    def check_options(self) -> None:
+    def check_settings(self) -> List[str]:
         self.r2bc_settings = settings_from("r2bc", R2bcSettings, self.config.r2bc)  # before any training
         self.expert_settings = settings_from("expert", RunSettings, self.config.expert)
-        super().check_options()
+        lines = super().check_settings()
         if not self.experiment.config.evaluation_deterministic_actions:
             raise ValueError(
                 "R2BC evaluates the learner alone through deterministic actions: set "
                 "experiment.evaluation_deterministic_actions=true."
             )
+        return lines
 
     def prepare_own(self, task: str) -> None:
         experiment = self.experiment
@@ -393,9 +410,13 @@ class R2bcStep(PrerequisiteStep):
         self.record_prerequisite("expert", checkpoint)
 
 
+def step_class(config) -> Optional[type]:
+    """The prerequisite step of ``config``'s algorithm (``None``: not one of this package's)."""
+    algorithm = config.associated_class()
+    return next((s for base, s in ((R2bc, R2bcStep), (PegMarl, PegMarlStep), (MatesAlgorithm, PrerequisiteStep))
+                 if issubclass(algorithm, base)), None)
+
+
 def prepare(config, experiment) -> None:
     """Runs the prerequisite step of ``config``'s algorithm for ``experiment``."""
-    algorithm = config.associated_class()
-    step = next(s for base, s in ((R2bc, R2bcStep), (PegMarl, PegMarlStep), (MatesAlgorithm, PrerequisiteStep))
-                if issubclass(algorithm, base))
-    step(config, experiment).run()
+    step_class(config)(config, experiment).run()

@@ -1,0 +1,199 @@
+"""The plan of a run: what it reads, decided once from its composed config, before anything
+trains, and read by every command that asks (the job check of ``benchmarl.run`` and of the
+reproduce jobs, the check command, the aggregate's names of methods).
+
+:func:`plan_of` builds a :class:`RunPlan` from a job config: the method, the algorithm and
+the task; the algorithm's, the experiment's, the actor's and the critic's configs as
+BenchMARL builds them (new objects: nothing composed is edited); the notes of the run's own
+option checks (the same function the prerequisite step calls, so the check and a run refuse
+alike); and, for every option the run was given, its **verdict**: what reads it, or why
+nothing of this method x algorithm x weight source does. A run refuses an option that nothing
+reads, before training; a reproduce job (a sweep gives some settings to every method) says
+so and the aggregate leaves it out of the method's name.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Mapping, Optional, Sequence
+
+from omegaconf import DictConfig, OmegaConf
+
+from benchmarl.hydra_config import (
+    load_algorithm_config_from_hydra, load_experiment_config_from_hydra, load_model_config_from_hydra,
+)
+
+from benchmarl_mates.algorithms.option_scope import OPTION_SCOPES, RunFacts
+from benchmarl_mates.algorithms.pegmarl import PegMarl
+from benchmarl_mates.algorithms.r2bc import R2bc
+from benchmarl_mates.losses import DESCRIPTIONS, NO_CRITIC, SOLO_CRITIC
+from benchmarl_mates.methods import CLASSIC_VMAS, METHODS
+from benchmarl_mates.models.roles import SoloBackedConfig
+from benchmarl_mates.prerequisites.step import step_class
+
+#: solo.* entries that only a solo phase reads (the multi-agent run never does)
+SOLO_PHASE = ("select", "experiment", "algorithm", "retrain", "cache_dir")
+#: the top-level nodes whose options are about the job, not what the run learns
+JOB_NODES = ("hydra", "reproduce")
+
+
+@dataclass(frozen=True)
+class BuiltConfigs:
+    """The configs as BenchMARL builds them from the job config (``config`` is the
+    experiment's, as on BenchMARL's ``Experiment``)."""
+
+    config: Any
+    model_config: Any
+    critic_model_config: Any
+
+
+@dataclass(frozen=True)
+class RunPlan:
+    """What one run reads (see the module docstring). ``verdicts``: option as given ->
+    ``(reader, None)`` or ``(None, why nothing reads it)``; ``values``: each given option's
+    resolved value; ``notes``: the option checks' lines for the set-up."""
+
+    method: str
+    label: str
+    algorithm: str
+    task: str
+    built: BuiltConfigs
+    algorithm_config: Any
+    values: Dict[str, Any] = field(default_factory=dict)
+    verdicts: Dict[str, tuple] = field(default_factory=dict)
+    notes: List[str] = field(default_factory=list)
+    #: whether this package's option checks ran (they do for this package's algorithms)
+    checked: bool = False
+
+    def reads(self, option: str) -> bool:
+        return self.verdicts.get(option, (None, None))[0] is not None
+
+    def unread(self) -> Dict[str, str]:
+        """Given options that nothing reads -> why."""
+        return {k: why for k, (reader, why) in self.verdicts.items() if reader is None}
+
+    def refuse_unread(self) -> None:
+        """One line for the first given option nothing reads, naming it and the fix."""
+        for option, why in self.unread().items():
+            raise ValueError(f"{option}={_shown(self.values.get(option))}: nothing in this run reads it ({why}), so it "
+                             "would change nothing. Drop it.")
+
+    def record(self) -> Dict[str, Any]:
+        """The plan as plain data (json)."""
+        return {"method": self.method, "label": self.label, "algorithm": self.algorithm, "task": self.task,
+                "options": {k: {"value": _plain(self.values.get(k)), "read_by": r, "unread": w}
+                            for k, (r, w) in sorted(self.verdicts.items())}}
+
+
+def _plain(value: Any) -> Any:
+    return OmegaConf.to_container(value, resolve=True) if isinstance(value, DictConfig) else value
+
+
+def _shown(value: Any) -> str:
+    return str(value).lower() if isinstance(value, bool) else str(_plain(value))
+
+
+def given_options(overrides: Sequence[str]) -> List[str]:
+    """The option keys of Hydra override strings (``+a.b=1`` -> ``a.b``; deletions too)."""
+    return [o.lstrip("+~").split("=", 1)[0] for o in overrides]
+
+
+def plan_of(config: DictConfig, choices: Optional[Mapping[str, str]] = None,
+            overrides: Optional[Sequence[str]] = None, check: bool = True) -> RunPlan:
+    """The plan of the job ``config`` (with its ``hydra`` node, or with ``choices`` and
+    ``overrides`` read from a run folder's ``.hydra`` record); raises ``ValueError`` with the
+    option checks' one line where a run would refuse its options (``check=False``: a finished
+    run's plan, whose options were checked when it ran)."""
+    if choices is None:
+        choices = config.hydra.runtime.choices
+        overrides = list(config.hydra.overrides.task)
+    model, algorithm, task = choices["model"], choices["algorithm"], choices["task"]
+    algorithm_config = load_algorithm_config_from_hydra(config.algorithm)
+    built = BuiltConfigs(load_experiment_config_from_hydra(config.experiment),
+                         load_model_config_from_hydra(config.model), load_model_config_from_hydra(config.critic_model))
+    notes = []
+    step = step_class(algorithm_config)
+    if step is not None and check:  # this package's algorithm: the run's own option checks, on new configs
+        notes = step(algorithm_config, built).check_settings()
+    method = METHODS.get(model)
+    label = method.label if method else ("Classic MARL" if model == CLASSIC_VMAS else model)
+    plan = RunPlan(model, label, algorithm, task, built, algorithm_config, checked=step is not None and check)
+    for option in dict.fromkeys(given_options(overrides or [])):
+        plan.values[option] = OmegaConf.select(config, option, default=None)
+        plan.verdicts[option] = _verdict(option, plan, method)
+    plan.notes.extend(notes)
+    return plan
+
+
+def _verdict(option: str, plan: RunPlan, method) -> tuple:
+    """``(what reads option, None)`` or ``(None, why nothing does)``."""
+    head, _, rest = option.partition(".")
+    if not rest or head in ("task", "experiment", *JOB_NODES):
+        return ({"task": "the task", "experiment": "the experiment"}.get(head, "the run"), None)
+    critic = plan.built.critic_model_config
+    description = DESCRIPTIONS.get(plan.algorithm)
+    facts = RunFacts(plan.algorithm, description, plan.algorithm_config, plan.built,
+                     reads_solo=bool(_solo_backed(plan))) if description else None
+    scope = OPTION_SCOPES.get(option)
+    if scope is not None and facts is not None and not scope.applies(facts):
+        return None, f"it means something only {scope.where}"
+    solo = dict(_plain(OmegaConf.create(dict(getattr(plan.algorithm_config, "solo", None) or {}))))
+    if head == "critic_model":
+        if description is not None and description.critic == NO_CRITIC:
+            return None, f"under {plan.algorithm} the policy is the Q-network and no critic is built"
+        if _is(plan, R2bc):
+            return None, "R2BC's learner is an actor alone; its critic is never built"
+        if rest.split(".")[0] in ("train_head", "adapter_init", "adapter_input_norm", "checkpoint") and \
+                solo.get("policy") and not solo.get("critic") and isinstance(critic, SoloBackedConfig):
+            return None, "solo.policy came without solo.critic, so the critic is BenchMARL's MLP from scratch"
+        return "the critic", None
+    if head == "model":
+        return "the actor", None
+    if head == "solo":
+        return _solo_verdict(rest.split(".")[0], plan, solo)
+    if head in ("pegmarl", "expert", "r2bc"):
+        if method is not None and head in method.settings:
+            return f"{method.label}", None
+        return None, f"{head}.* is read by {OPTION_SCOPES[f'{head}.*'].where[4:]} alone"
+    return "the algorithm" if head == "algorithm" else "the run", None
+
+
+def _is(plan: RunPlan, base: type) -> bool:
+    return issubclass(plan.algorithm_config.associated_class(), base)
+
+
+def _solo_backed(plan: RunPlan) -> List[SoloBackedConfig]:
+    return [c for c in (plan.built.model_config, plan.built.critic_model_config) if isinstance(c, SoloBackedConfig)]
+
+
+def _solo_verdict(entry: str, plan: RunPlan, solo: Dict[str, Any]) -> tuple:
+    """Who reads ``solo.<entry>``: the actor and critic that take trained solo weights (an
+    outside file's, a checkpoint's, or the solo phase's), the solo phase, or PegMARL's
+    demonstrations; a method with no trained weights of its own never takes an outside file's."""
+    actor = plan.built.model_config
+    trained = [c for c in _solo_backed(plan) if not c.random_backbone]
+    takes_outside = isinstance(actor, SoloBackedConfig) and not actor.random_backbone and not _is(plan, (PegMarl, R2bc))
+    if entry in ("policy", "critic"):
+        if not takes_outside:
+            return None, (f"{plan.label} has no trained weights of its own for an outside network to give: its "
+                          "networks start at random or are cloned from an expert")
+        if entry == "critic" and not (isinstance(plan.built.critic_model_config, SoloBackedConfig)
+                                      and DESCRIPTIONS[plan.algorithm].critic == SOLO_CRITIC):
+            return None, f"under {plan.algorithm} no solo critic is read"
+        return f"{plan.label}'s frozen {'policy' if entry == 'policy' else 'critic'}", None
+    if solo.get("policy"):
+        return None, f"solo.policy={solo['policy']} gives the solo networks, so no solo checkpoint or phase is read"
+    demonstrations = _is(plan, PegMarl)
+    loading = [c for c in trained if c.needs_solo_checkpoint()]
+    if entry == "checkpoint":
+        if loading or demonstrations:
+            return "the solo networks" if loading else "PegMARL's demonstrations", None
+        return None, f"{plan.label} loads no solo weights"
+    if entry in SOLO_PHASE:
+        if solo.get("checkpoint"):
+            return None, f"solo.checkpoint={solo['checkpoint']} is the solo policy, so no solo phase runs"
+        if demonstrations or any(c.checkpoint is None for c in loading):
+            return "the solo phase", None
+        why = "every model that loads solo weights was given its checkpoint" if loading else \
+            f"{plan.label} loads no solo weights"
+        return None, f"no solo phase runs: {why}"
+    return "the run", None
