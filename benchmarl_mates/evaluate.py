@@ -275,8 +275,11 @@ def evaluate_team_sizes(
                  "experiment.loggers=[]", "experiment.create_json=false"]
         if checkpoint is not None:
             experiment = rebuilt_run(sized, config_name, checkpoint)
-        else:
-            experiment = experiment_from_overrides(sized, config_name)
+        else:  # the evaluator trains nothing, by this door either
+            run = " ".join(overrides)
+            with training_forbidden(f"the evaluator trains nothing: make it first with `python -m benchmarl.run {run}` "
+                                    "(its solo phase is then cached), or give its checkpoint (solo.checkpoint=...)"):
+                experiment = experiment_from_overrides(sized, config_name)
         table = held_out_metrics(experiment, episodes=episodes, seed=seed)
         results[size] = {}
         for name, values in table.items():

@@ -196,3 +196,20 @@ def test_a_frozen_outside_network_runs_in_eval_mode_and_its_buffers_stay(tmp_pat
     after = dict(loss.named_buffers())
     assert all(torch.equal(after[k], v) for k, v in buffers.items())
     monkeypatch.delitem(__import__("sys").modules, "counting_policies")
+
+
+def test_a_policy_without_its_critic_keeps_the_critics_learning_rate(tmp_path, outside, capsys):
+    """The critic that replaces the solo critic (BenchMARL's MLP from scratch) is a new config
+    at the rate the critic was given, not BenchMARL's yaml with critic_model.lr dropped."""
+    experiment = experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.policy={outside / 'actor.pt'}",
+                                                        "model.lr=1e-3", "critic_model.lr=2e-3"))
+    assert "trained from scratch at critic_model.lr=0.002" in capsys.readouterr().out
+    rates = {name: {group["lr"] for group in optimizer.param_groups}
+             for name, optimizer in experiment.optimizers["agents"].items()}
+    assert rates["loss_critic"] == {2e-3} and rates["loss_objective"] == {1e-3}
+
+
+def test_mates_nh_without_the_policys_critic_is_refused_as_mates_under_another_name(tmp_path, outside):
+    with pytest.raises(ValueError, match=r"without solo.critic: the critic is BenchMARL's MLP from scratch, so MATES-NH .* "
+                                         r"would be MATES\. Give the policy's critic \(solo.critic=...\), or use model=mates"):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates_nh", "vmas/navigation", f"solo.policy={outside / 'actor.pt'}"))
