@@ -41,16 +41,15 @@ def comparisons():
     yield Comparison("RQ4", label, "steps_to_complete", mates600k, side("nav600k_more_fig3", nav600k, "MATES-NH"), solo600k,
                      references=(solo600k, side("nav600k_more_fig3", nav600k, "Solo")))
     # each cell: its name in the figure folders, its label, metric, Fig. 3 and Fig. 4 folders, and the questions a
-    # longer budget answers at 3 seeds: question -> (that folder, the cell's name there, what its methods' names
-    # add: the overrides every run of it shares beyond the method); the others read the mini folders
-    discovery600k = ("long_ippo_discovery", "IPPO vmas/discovery_lidar, 600,000 frames", "")
-    isac600k = ("long_isac_navigation", "ISAC vmas/navigation, 600,000 frames", "")
-    pogema30k = ("long_ippo_pogema", "IPPO pogema/lifelong, 30,000 frames", "")
-    pogema30k_ablations = ("long_ippo_pogema/fig4", pogema30k[1], "")
-    # the solo budget chosen by measurement (measured/long_isac_discovery/solo_budget.md) names every method there
-    isac_discovery600k = ("long_isac_discovery", "ISAC vmas/discovery_lidar, 600,000 frames",
-                          " (solo.select=best_headline, solo.experiment.max_n_frames=1920000)")
-    isac_discovery600k_ablations = ("long_isac_discovery/fig4", *isac_discovery600k[1:])
+    # longer budget answers at 3 seeds: question -> (that folder, the cell's name there); the others read the mini
+    # folders. A method's name there is the method's alone: the aggregate names a method by the settings it read
+    # that its runs do not share (the solo budget ISAC Discovery's runs share, solo_budget.md, names none)
+    discovery600k = ("long_ippo_discovery", "IPPO vmas/discovery_lidar, 600,000 frames")
+    isac600k = ("long_isac_navigation", "ISAC vmas/navigation, 600,000 frames")
+    pogema30k = ("long_ippo_pogema", "IPPO pogema/lifelong, 30,000 frames")
+    pogema30k_ablations = ("long_ippo_pogema/fig4", pogema30k[1])
+    isac_discovery600k = ("long_isac_discovery", "ISAC vmas/discovery_lidar, 600,000 frames")
+    isac_discovery600k_ablations = ("long_isac_discovery/fig4", isac_discovery600k[1])
     cells = [
         ("IPPO vmas/discovery_lidar", "IPPO Discovery, 600k (RQ3, RQ4: 60k)", "targets_covered", "discovery_ippo_fig3",
          "discovery_ippo_fig4", {"RQ1": discovery600k, "RQ2": discovery600k}),
@@ -64,8 +63,8 @@ def comparisons():
     ]
     for cell, label, metric, baselines, ablations, longer in cells:
         def sides(question, folder, *methods):
-            folder, name, named = longer.get(question, (folder, cell, ""))
-            return [side(folder, name, method + named) for method in methods]
+            folder, name = longer.get(question, (folder, cell))
+            return [side(folder, name, method) for method in methods]
 
         mates, classic, solo = sides("RQ1", baselines, "MATES", "Classic MARL", "Solo")
         yield Comparison("RQ1", label, metric, mates, classic, solo)

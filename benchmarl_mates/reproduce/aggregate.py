@@ -25,21 +25,20 @@ import argparse
 import csv
 import json
 import statistics
-from collections import defaultdict
+from collections import Counter, defaultdict
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple
 
-from omegaconf import OmegaConf
+from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from benchmarl_mates.intervals import iqm_ci95, mean_ci95
-from benchmarl_mates.methods import CLASSIC_VMAS, METHODS
+from benchmarl_mates.compose import compose_config
+from benchmarl_mates.plan import given_options, plan_of
 from benchmarl_mates.prerequisites.record import PREREQUISITES_FILE
 from benchmarl_mates.reproduce.job import read_status
 from benchmarl_mates.reproduce.lane import COMMITTED_FILE, solo_run_record
 from benchmarl_mates.tasks.registry import profile_of
 
-#: model choice -> the paper's method name
-METHOD_NAMES = {CLASSIC_VMAS: "Classic MARL", **{name: method.label for name, method in METHODS.items()}}
 #: Fig. 2's two halves, as the paper's: (a) direct baselines, (b) expert-guided baselines
 FIG2_PANELS = {
     "fig2a": ("MATES", "MATES-NH", "Solo", "Solo (N_i visible)", "Classic MARL", "Full fine-tuning"),
@@ -71,33 +70,52 @@ class Run:
     def __init__(self, folder: Path):
         self.folder = folder
         self.status = read_status(folder)
-        overrides = dict(o.lstrip("+").split("=", 1) for o in OmegaConf.load(folder / ".hydra" / "overrides.yaml"))
+        given = list(OmegaConf.load(folder / ".hydra" / "overrides.yaml"))
+        overrides = dict(o.lstrip("+").split("=", 1) for o in given)
         # what the run composed, also where the config's defaults chose it (IPPO, Navigation)
-        choices = OmegaConf.load(folder / ".hydra" / "hydra.yaml").hydra.runtime.choices
+        hydra = OmegaConf.load(folder / ".hydra" / "hydra.yaml").hydra
+        choices = hydra.runtime.choices
         self.algorithm, self.task = choices["algorithm"], choices["task"]
         self.seed = int(overrides.get("seed", 0))
-        model = choices["model"]
-        name = METHOD_NAMES.get(model, model)
-        variant = [overrides["model.adapter_init"]] if "model.adapter_init" in overrides else []
-        beyond = [k for k in overrides if k not in PLACING + BUDGET + (ACTIONS,) and not k.startswith(("reproduce.", "task."))]
-        variant += [f"{k}={overrides[k]}" for k in beyond]
-        self.method = f"{name} ({', '.join(variant)})" if variant else name
-        self.base_method = name
-        #: a try: overrides beyond the run's cell, budget, method, adapter start and seed
-        self.is_try = bool(beyond)
+        config = OmegaConf.load(folder / ".hydra" / "config.yaml")
+        #: what the run read (plan.py, of its overrides composed again): a setting nothing of it read names nothing
+        app = OmegaConf.select(hydra, "job.config_name") or ("reproduce" if "scale" in overrides else "config")
+        plan = plan_of(compose_config(given, app), check=False)
+        self.base_method = plan.label
+        self.adapter_start = [overrides["model.adapter_init"]] if "model.adapter_init" in overrides else []
+        #: settings beyond the run's cell, budget, method, adapter start and seed that the run read, with the
+        #: values it composed (name_differing_settings names a method by those that differ among its runs)
+        self.read_settings = {k: _value(config, k, overrides.get(k)) for k in dict.fromkeys(given_options(given))
+                              if plan.reads(k) and k not in PLACING + BUDGET + (ACTIONS,)
+                              and not k.startswith(("reproduce.", "task.", "hydra."))}
+        self.method_named: List[str] = []
+        #: each given setting as it was written (a name shows it so; values are compared as composed)
+        self.written = overrides
         frames = overrides.get("experiment.max_n_frames")
         if frames is None and overrides.get("scale") not in UNNAMED_SCALES:
             frames = OmegaConf.load(folder / ".hydra" / "config.yaml").experiment.max_n_frames
         self.budget = f", {int(frames):,} frames" if frames else ""
         if str(overrides.get(ACTIONS, "true")).lower() == "false":
             self.budget += ", discrete actions"
-        #: the task settings it was launched with; those that differ between runs of a cell name it (finished_runs)
-        self.task_settings = {k: overrides[k] for k in sorted(overrides) if k.startswith("task.")}
+        #: the task settings given to it, at the values it composed; those that differ between runs of a cell
+        #: name it (finished_runs); a setting given to one run is compared with the value another composed
+        self.task_settings = {k: _value(config, k, overrides[k]) for k in sorted(overrides) if k.startswith("task.")}
+        self.config = config
         self.settings_named = ""
         # a run committed by reproduce/lane.sh carries its experiment's json files and the
         # record of its solo phase (committed.json); a run folder on disk points at them
         self.committed = _read_json(folder / COMMITTED_FILE)
         self.experiment = folder / "experiment" if self.committed else Path(self.status["experiment"])
+
+    @property
+    def method(self) -> str:
+        variant = [*self.adapter_start, *self.method_named]
+        return f"{self.base_method} ({', '.join(variant)})" if variant else self.base_method
+
+    @property
+    def is_try(self) -> bool:
+        """A try: a setting it read that the other runs of its method in its cell do not share."""
+        return bool(self.method_named)
 
     @property
     def cell(self) -> str:
@@ -112,6 +130,17 @@ class Run:
     def evaluations(self, metric: str) -> List[Tuple[int, List[float]]]:
         """``[(frames of the multi-agent phase, per-episode values)]`` from the marl-eval json."""
         return [(step["step_count"], step[metric]) for step in evaluation_steps(self.experiment) if metric in step]
+
+
+def _value(config, key: str, given: Optional[str] = None) -> str:
+    """``key``'s value as the run composed it (its ``.hydra/config.yaml``), in the words of an
+    override; where that record lacks it, the value it was given, else ``default``."""
+    value = OmegaConf.select(config, key, default=None, throw_on_missing=False)
+    if value is None:
+        return "default" if given is None else given
+    if isinstance(value, (DictConfig, ListConfig)):
+        value = OmegaConf.to_container(value, resolve=True)
+    return str(value).lower() if isinstance(value, bool) else str(value)
 
 
 def _read_json(path: Path, missing: Any = None) -> Dict[str, Any]:
@@ -151,16 +180,56 @@ def finished_runs(runs: Path, figure: str) -> List[Run]:
 
 def name_differing_settings(runs: List[Run]) -> None:
     """Names each run's cell with the ``task.*`` settings that differ between the runs of its
-    cell (a training team of 3 and one of 5 are two cells, never one pooled curve); settings
-    all its runs share name nothing."""
+    cell, compared at the values each run composed (a training team of 3 and one of 5 are two
+    cells, never one pooled curve; a team of 3 given and one left at its default 3 are one);
+    settings all its runs share name nothing. Then each run's method with the settings it read
+    that the runs of its method in its cell do not share: the runs at the most common value
+    (in a tie, the value of those not given the setting) name nothing by it, the others are
+    tries named with theirs; with no such value every run names its own."""
     cells: Dict[str, List[Run]] = defaultdict(list)
     for run in runs:
         cells[run.cell].append(run)
     for members in cells.values():
         keys = {k for run in members for k in run.task_settings}
-        differing = sorted(k for k in keys if len({run.task_settings.get(k) for run in members}) > 1)
+        values = {k: {run.task_settings.get(k) or _value(run.config, k) for run in members} for k in keys}
+        differing = sorted(k for k in keys if len(values[k]) > 1)
         for run in members:
-            run.settings_named = "".join(f", {k}={run.task_settings.get(k, 'default')}" for k in differing)
+            run.settings_named = "".join(f", {k}={run.task_settings.get(k) or _value(run.config, k)}"
+                                         for k in differing)
+    methods: Dict[Tuple[str, str, tuple], List[Run]] = defaultdict(list)
+    for run in runs:
+        methods[(run.cell, run.base_method, tuple(run.adapter_start))].append(run)
+    for members in methods.values():
+        for key in dict.fromkeys(k for run in members for k in run.read_settings):
+            value = {id(run): run.read_settings.get(key) or _value(run.config, key) for run in members}
+            ranked = Counter(value.values()).most_common()
+            if len(ranked) == 1:  # every run of the method read the same
+                continue
+            tied = {v for v, n in ranked if n == ranked[0][1]}
+            # the most common value; in a tie, that of the runs left at the default (not given the setting)
+            defaults = {value[id(run)] for run in members if key not in run.read_settings} & tied
+            common = next(iter(tied)) if len(tied) == 1 else (next(iter(defaults)) if len(defaults) == 1 else None)
+            for run in members:
+                if value[id(run)] != common:
+                    run.method_named.append(f"{key}={run.written.get(key, value[id(run)])}")
+
+
+def shared_settings(runs: List[Run]) -> List[str]:
+    """The table's lines of the settings each method read that all its runs of a cell share
+    (so its name leaves them out): ``- <cell> | <method>: key=value, ...``."""
+    by_method: Dict[Tuple[str, str], List[Run]] = defaultdict(list)
+    for run in runs:
+        by_method[(run.cell, run.method)].append(run)
+    lines = []
+    for (cell, method), members in sorted(by_method.items()):
+        keys = dict.fromkeys(k for run in members for k in run.read_settings if all(k in r.read_settings for r in members))
+        shared = [f"{k}={members[0].written.get(k, members[0].read_settings[k])}" for k in keys
+                  if len({run.read_settings[k] for run in members}) == 1 and f"{k}=" not in method]
+        if shared:
+            lines.append(f"- {cell} | {method}: {', '.join(shared)}")
+    if not lines:
+        return []
+    return ["", "Settings a method read that all its runs share, so its name leaves them out:", "", *lines]
 
 
 #: the legend's entry of a point that fewer seeds give than its method ran
@@ -447,6 +516,7 @@ def aggregate(figure: str, runs_folder: Path, out: Path) -> Path:
                   "partial_points.txt lists them):", ""]
         lines += [f"- {line}" for line in partial]
     (out / "partial_points.txt").write_text("".join(f"{line}\n" for line in partial))
+    lines += shared_settings(runs)
     lines += objective_beside_metric(runs, out)
     lines += run_costs(runs, out)
     table = out / "table.md"
