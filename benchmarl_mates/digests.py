@@ -32,7 +32,7 @@ def is_sha256(value: object) -> bool:
 
 
 @lru_cache(maxsize=32)
-def _sha256(path: str, mtime_ns: int, size: int) -> str:
+def _sha256(path: str, mtime_ns: int, size: int, inode: int, ctime_ns: int) -> str:
     digest = hashlib.sha256()
     with open(path, "rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):
@@ -40,11 +40,20 @@ def _sha256(path: str, mtime_ns: int, size: int) -> str:
     return digest.hexdigest()
 
 
+def missing_digest(record: str | Path, entry: str, fix: str) -> str:
+    """The one sentence for a record that names an input without its sha256, whichever record
+    it is (a cache entry's ``run.json``, a run's ``prerequisites.json``): refused, never taken
+    by its path."""
+    return (f"{record} records {entry} without a sha256 (written by an earlier version), so its content cannot be "
+            f"compared with what is read now. {fix}")
+
+
 def file_sha256(path: str | Path) -> str:
-    """The sha256 of the file's bytes (computed once per file version)."""
+    """The sha256 of the file's bytes (computed once per file version: its mtime, size, inode
+    and ctime; other bytes written under the same name, size and mtime change its ctime)."""
     path = Path(path).expanduser().resolve()
     stat = path.stat()
-    return _sha256(str(path), stat.st_mtime_ns, stat.st_size)
+    return _sha256(str(path), stat.st_mtime_ns, stat.st_size, stat.st_ino, stat.st_ctime_ns)
 
 
 def file_record(path: str | Path) -> Dict[str, str]:

@@ -35,6 +35,7 @@ from pathlib import Path
 from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import torch
+from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf
 from tqdm import tqdm
 
@@ -42,7 +43,10 @@ from benchmarl.experiment import Experiment
 
 from benchmarl_mates import arguments
 from benchmarl_mates.digests import ChangedInputError, check_content
-from benchmarl_mates.prerequisites.record import CHECKPOINT_KINDS, compare_inputs, PREREQUISITES_FILE, read_prerequisites
+from benchmarl_mates.plan import given_options, plan_of
+from benchmarl_mates.prerequisites.record import (
+    CHECKPOINT_KINDS, compare_inputs, DERIVED_RECORDS, GIVEN_CHECKPOINTS, PREREQUISITES_FILE, read_prerequisites,
+)
 from benchmarl_mates.prerequisites.run import algorithm_name, training_forbidden, TrainingForbidden
 from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.checkpoints import CheckpointError, load_checkpoint
@@ -176,17 +180,24 @@ def run_overrides(folder: Path) -> Tuple[List[str], str]:
                   if not any(o.startswith(f"{group}=") for o in overrides)]
     where = folder / PREREQUISITES_FILE
     for name, record in read_prerequisites(folder).items():
-        if name in CHECKPOINT_KINDS:
+        if name in CHECKPOINT_KINDS + GIVEN_CHECKPOINTS:
+            setting = name if name in GIVEN_CHECKPOINTS else f"{name}.checkpoint"
             fix = (f"it is the {name} checkpoint this run was built on (recorded in {where}); the run is "
                    f"rebuilt from it, so restore the file (or train the run again)")
             if "sha256" in record:
                 check_content(record["path"], record["sha256"], f"The {name} checkpoint", str(where),
                               fix[0].upper() + fix[1:] + ".")
             load_checkpoint(record["path"], fix=fix)
-            overrides.append(f"{name}.checkpoint={record['path']}")
-        else:  # an outside network, by the setting that gave it: its source as recorded (a file by its absolute path)
+            overrides = [o for o in overrides if given_options([o])[0] != setting] + [f"{setting}={record['path']}"]
+        elif name not in DERIVED_RECORDS:  # an outside network, by the setting that gave it: its source as recorded
             overrides = [o for o in overrides if not o.lstrip("+").startswith(f"{name}=")] + [f"{name}={record['source']}"]
-    return overrides, config_name
+    # the rebuild reads the recorded checkpoints: what only the solo phase read (solo.select, ...) its plan reads no more
+    try:
+        unread = plan_of(compose_config(overrides, config_name), check=False).unread()
+    except (ValueError, ConfigCompositionException) as error:
+        raise ChangedInputError(f"The run of {folder} does not build again from what it recorded (its .hydra folder and "
+                                f"{where}): {str(error).splitlines()[0]} Restore them, or train the run again.") from None
+    return [o for o in overrides if given_options([o])[0] not in unread], config_name
 
 
 def rebuilt_run(overrides: List[str], config_name: str, checkpoint: Path) -> Experiment:

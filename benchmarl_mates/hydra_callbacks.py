@@ -33,6 +33,7 @@ def check_job_task(config: DictConfig) -> RunPlan:
         check_algorithm_task(choices.algorithm, choices.task)
     check_task_config(choices.task, OmegaConf.to_container(config.task, resolve=True))
     check_save_folder(config.experiment.get("save_folder"))
+    check_restored_config(config)
     check_runs_here(config.experiment)
     for node in ("model", "critic_model"):
         if node in config:
@@ -63,6 +64,42 @@ def check_runs_here(experiment: DictConfig) -> None:
         if not hasattr(torchvision.io, "write_video"):
             raise ValueError(f"experiment.render=true: torchvision {torchvision.__version__} has no io.write_video, which "
                              f"BenchMARL's video logging calls at the first evaluation: set experiment.render=false, {fix}.")
+
+
+#: what a restored run must share with the run it continues (BenchMARL continues it in that run's folder)
+RESTORED_NODES = ("seed", "task", "algorithm", "model", "critic_model")
+
+
+def check_restored_config(config: DictConfig) -> None:
+    """Refuses ``experiment.restore_file`` of a run composed with another seed, task,
+    algorithm or model settings than this one (its ``.hydra/config.yaml``, up to 3 folders
+    above its experiment folder), before BenchMARL rewrites that folder's ``config.pkl`` and
+    continues there: it would write this run's records into the other run's folder."""
+    restore = config.experiment.get("restore_file")
+    if not restore:
+        return
+    folder = Path(str(restore)).expanduser().resolve().parent.parent
+    records = [p / ".hydra" / "config.yaml" for p in [folder, *folder.parents][:4]]
+    record = next((r for r in records if r.is_file()), None)
+    if record is None:  # not a Hydra run: the algorithm config's step checks what its folder's name tells
+        return
+    theirs, ours = OmegaConf.load(record), config
+
+    def plain(node, key):
+        value = node.get(key, 0 if key == "seed" else None)
+        return OmegaConf.to_container(value, resolve=True) if isinstance(value, DictConfig) else value
+
+    try:
+        differ = [k for k in RESTORED_NODES if plain(theirs, k) != plain(ours, k)]
+    except Exception as error:  # an interpolation of the record that does not resolve alone
+        raise ValueError(f"experiment.restore_file={restore}: its run's record {record} cannot be read ({error}); "
+                         "restore it, or leave experiment.restore_file unset.") from None
+    if differ:
+        raise ValueError(
+            f"experiment.restore_file={restore} is a checkpoint of a run composed with another "
+            f"{', '.join(differ)} (its record {record}): BenchMARL would continue that run in its folder {folder} with "
+            "this run's settings and records. Restore it with the settings it was trained with, or leave "
+            "experiment.restore_file unset.")
 
 
 def check_class_names(node: str, model: DictConfig) -> None:

@@ -145,7 +145,8 @@ run_cell() {
     # shellcheck disable=SC2086
     folder=$(lane find "$OUT/runs/$(scale_of "$overrides")" $overrides)
     if [[ -n "$folder" ]] && lane finished "$folder"; then
-      commit_run "$folder" "$cell" && (( DROP )) && lane drop-checkpoints "$folder"
+      # an if, not a chain: without --drop-checkpoints a committed run leaves the status 0
+      if commit_run "$folder" "$cell" && (( DROP )); then lane drop-checkpoints "$folder"; fi
     else
       echo "[lane] not finished: $overrides" >&2
     fi

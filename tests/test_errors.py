@@ -1307,8 +1307,9 @@ def test_a_record_without_a_digest_is_not_trusted(tmp_path, trained_cache, monke
     (run.folder / "run.json").write_text(json.dumps(record))
     monkeypatch.setenv("BENCHMARL_MATES_CACHE", str(tmp_path / "cache"))
     (tmp_path / "run").mkdir()
-    with pytest.raises(CheckpointError, match=r"holds no digest of its checkpoint \(written by an earlier version\), so .* "
-                                              r"cannot be known by its content. The solo cache entry"):
+    with pytest.raises(CheckpointError, match=r"run.json records its solo checkpoint .* without a sha256 \(written by an "
+                                              r"earlier version\), so its content cannot be compared with what is read now. "
+                                              r"The solo cache entry"):
         experiment_from_overrides(ci_overrides(tmp_path / "run", "mates"))
 
 

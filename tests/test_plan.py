@@ -9,7 +9,9 @@ from benchmarl_mates import check, evaluate
 from benchmarl_mates.compose import compose_config, experiment_from_overrides
 from benchmarl_mates.plan import plan_of
 from benchmarl_mates.reproduce.aggregate import finished_runs
-from conftest import ci_overrides
+import torch
+
+from conftest import ci_overrides, solo_run
 
 ISAC_DISCOVERY = Path(__file__).resolve().parents[1] / "reproduce" / "measured" / "long_isac_discovery" / "runs"
 SOLO_BUDGET = "solo.select=best_headline,task.n_agents=8,task=vmas"
@@ -23,6 +25,9 @@ REFUSED = {
                                      "algorithm.critic_warmup_frames=1000000 holds the actor"),
     "a_misspelt_pegmarl_option": (["model=pegmarl", "+pegmarl.etaa=1"], "pegmarl has no option etaa"),
     "a_misspelt_selection": (["model=mates", "solo.select=bestt"], "solo.select must be one of"),
+    # refused before BenchMARL builds its evaluation environments (it died in VMAS's words)
+    "no_evaluation_episodes": (["model=mates", "experiment.evaluation_episodes=0"],
+                               "experiment.evaluation_episodes=0: must be a whole number >= 1"),
     # a method with no trained weights of its own never takes an outside file's
     **{f"an_outside_policy_for_{model}": ([f"model={model}", "solo.policy=/x/actor.pt"],
                                           f"solo.policy=/x/actor.pt: nothing in this run reads it ({label} has no "
@@ -117,3 +122,87 @@ def test_the_evaluator_given_overrides_trains_nothing(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "is not in the cache, and the evaluator trains nothing: make it first with `python -m benchmarl.run " in err
     assert not list(cache.rglob("*.pt"))
+
+
+def test_a_checkpoint_of_another_seeds_run_is_not_restored_into_that_runs_folder(tmp_path):
+    """BenchMARL continues a restored run in its own folder: restoring seed 1's checkpoint
+    into a seed-0 run would overwrite seed 1's records with seed 0's (it did, rc 0)."""
+    from omegaconf import OmegaConf
+
+    from benchmarl_mates.hydra_callbacks import check_job_task
+
+    other = tmp_path / "seed1"
+    (other / ".hydra").mkdir(parents=True)
+    composed = compose_config(ci_overrides(tmp_path, "mates", "vmas/navigation", "seed=1"))
+    OmegaConf.save(OmegaConf.masked_copy(composed, [k for k in composed if k != "hydra"]), other / ".hydra" / "config.yaml")
+    checkpoint = other / "ippo_navigation_mates__x" / "checkpoints" / "checkpoint_1200.pt"
+    restore = f"experiment.restore_file={checkpoint}"
+    with pytest.raises(ValueError, match=r"is a checkpoint of a run composed with another seed \(its record .*seed1/\.hydra/"
+                                         r"config.yaml\): BenchMARL would continue that run in its folder"):
+        check_job_task(compose_config(ci_overrides(tmp_path, "mates", "vmas/navigation", "seed=0", restore)))
+    with pytest.raises(ValueError, match=r"another task, model, critic_model"):
+        check_job_task(compose_config(ci_overrides(tmp_path, "mates", "vmas/navigation", "seed=1", "task.n_agents=4",
+                                                   "model.lr=1e-3", restore)))
+    check_job_task(compose_config(ci_overrides(tmp_path, "mates", "vmas/navigation", "seed=1", restore)))  # its own: fine
+
+
+def test_a_checkpoint_given_on_the_model_is_recorded_by_its_content(tmp_path):
+    """``model.checkpoint=`` was checked, then left out of prerequisites.json: a seed-1 actor
+    beside the seed-0 solo critic, and nothing recorded it."""
+    from benchmarl_mates.digests import file_sha256
+    from benchmarl_mates.prerequisites.record import read_prerequisites
+
+    checkpoint = solo_run(tmp_path, cache=tmp_path / "other").checkpoint()
+    experiment = experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"model.checkpoint={checkpoint}"))
+    records = read_prerequisites(experiment.folder_name)
+    assert records["model.checkpoint"]["sha256"] == file_sha256(checkpoint)
+    assert records["model.checkpoint"]["path"] == str(Path(checkpoint).resolve())
+    assert "solo" in records  # the critic's, from the solo phase
+
+
+def test_a_run_record_without_a_digest_is_refused_as_a_cache_record_without_one():
+    """One rule for a record that names an input without its sha256 (prerequisites.json's
+    entry was taken by its path, run.json's refused): refused, naming the file and the fix."""
+    from benchmarl_mates.digests import ChangedInputError
+    from benchmarl_mates.prerequisites.record import compare_inputs
+
+    with pytest.raises(ChangedInputError, match=r"^run/prerequisites.json records solo \(/x/solo.pt\) without a sha256 "
+                                                r"\(written by an earlier version\), so its content cannot be compared with "
+                                                r"what is read now. Train the run again"):
+        compare_inputs({"solo": {"path": "/x/solo.pt"}}, {"solo": {"path": "/x/solo.pt", "sha256": "0" * 64}},
+                       "run/prerequisites.json", "restore it")
+
+
+def test_pegmarls_demonstrations_are_known_by_content_recorded_and_leave_the_random_state(tmp_path, capsys):
+    """Cached by path, size and mtime, another seed's checkpoint under the old name and time
+    reused the old demonstrations; their rollout moved the global RNG, so a first run and its
+    rerun from the cache started apart. Now: keyed by the checkpoint's sha256, recorded in
+    prerequisites.json, and the two runs start bit-identical."""
+    import os
+
+    from benchmarl_mates.digests import file_sha256
+    from benchmarl_mates.prerequisites.demonstrations import Demonstrations
+    from benchmarl_mates.prerequisites.record import read_prerequisites
+
+    cache = tmp_path / "cache"
+    built = []
+    for name in ("first", "again"):
+        (tmp_path / name).mkdir()
+        built.append(experiment_from_overrides(ci_overrides(tmp_path / name, "pegmarl", "vmas/navigation",
+                                                            f"solo.cache_dir={cache}", "pegmarl.demonstrations=200")))
+    out = capsys.readouterr().out
+    assert "demonstrations: 200 transitions -> " in out and "demonstrations reused: " in out
+    first, again = ({k: v for k, v in e.losses["agents"].state_dict().items() if isinstance(v, torch.Tensor)}
+                     for e in built)
+    assert first and first.keys() == again.keys() and all(torch.equal(first[k], again[k]) for k in first)
+    record = read_prerequisites(built[0].folder_name)["demonstrations"]
+    assert record["sha256"] == file_sha256(record["path"]) and record["transitions"] == 200
+    # the key is the checkpoint's content: other bytes under the same name and mtime are another key
+    checkpoint = tmp_path / "solo.pt"
+    checkpoint.write_bytes(b"seed 0")
+    run = solo_run(tmp_path, cache=cache)
+    key = Demonstrations(run, str(checkpoint), 200, True).path
+    stat = checkpoint.stat()
+    checkpoint.write_bytes(b"seed 1")
+    os.utime(checkpoint, ns=(stat.st_atime_ns, stat.st_mtime_ns))
+    assert Demonstrations(run, str(checkpoint), 200, True).path != key

@@ -3,8 +3,9 @@ acting alone in the task's single-agent counterpart, as PegMARL's discriminators
 
 Rolled out once, with the policy's deterministic actions by default, and cached as a file
 of plain tensors (read back with ``weights_only=True``, written atomically) under a key
-of the solo checkpoint (path, size and time), the counterpart config, the number of
-transitions, the seed and the action mode.
+of the solo checkpoint's content (sha256), the counterpart config, the number of
+transitions, the seed and the action mode. The rollout leaves the random state as it found
+it, so a run that rolls them out and its rerun from the cache are initialised alike.
 """
 from __future__ import annotations
 
@@ -23,8 +24,10 @@ from benchmarl.environments import task_config_registry
 from benchmarl.experiment import Experiment
 
 from benchmarl_mates.atomic_write import save_atomically
+from benchmarl_mates.digests import file_sha256
 from benchmarl_mates.models.solo_network import FrozenBackboneConfig
 from benchmarl_mates.prerequisites.run import PrerequisiteRun
+from benchmarl_mates.prerequisites.settings import preserved_random_state
 
 KEYS = ("observation", "action", "next_observation")
 
@@ -48,9 +51,8 @@ class Demonstrations:
 
     @property
     def path(self) -> Path:
-        stat = Path(self.checkpoint).stat()
         fields = {
-            "checkpoint": [str(Path(self.checkpoint).resolve()), stat.st_size, stat.st_mtime_ns],
+            "checkpoint": file_sha256(self.checkpoint),  # by content: another file under the same name is another key
             "task": self.solo.task_name,
             "task_config": self.solo.task_config,
             "transitions": self.transitions,
@@ -72,7 +74,8 @@ class Demonstrations:
                     return data
             except Exception as error:  # a damaged cache entry is rolled out again
                 print(f"[benchmarl-mates] unreadable demonstrations {path} ({error}): rolling out again")
-        data = self._roll_out()
+        with preserved_random_state():
+            data = self._roll_out()
         path.parent.mkdir(parents=True, exist_ok=True)
         save_atomically(data, path)
         print(f"[benchmarl-mates] demonstrations: {self.transitions} transitions -> {path}", flush=True)

@@ -4,11 +4,13 @@ inspection) compares before it reuses.
 
     {"solo": {"path": <absolute>, "sha256": <hex>, "frames": <the checkpoint's own counter>},
      "expert": {...},                                      # the checkpoints, by kind
+     "model.checkpoint": {"path": ..., "sha256": ..., "frames": ...},    # one given on a model config
      "solo.policy": {"source": <absolute file>, "path": ..., "sha256": ...},   # a TorchScript file
-     "solo.critic": {"source": <package.module:function>, "state_sha256": <hex>}}  # a factory
+     "solo.critic": {"source": <package.module:function>, "state_sha256": <hex>},  # a factory
+     "demonstrations": {"path": ..., "sha256": ..., "transitions": <n>}}  # PegMARL's, of the solo checkpoint
 
-A file written before inputs had digests holds ``{kind: path}``; it is read as paths with
-nothing to compare, which :func:`compare_inputs` says.
+A file written before inputs had digests holds ``{kind: path}``; it is read as records
+without digests, which :func:`compare_inputs` refuses (one rule with ``run.json``'s).
 """
 from __future__ import annotations
 
@@ -18,12 +20,16 @@ from typing import Dict
 
 from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.checkpoints import load_checkpoint
-from benchmarl_mates.digests import ChangedInputError, file_record, is_sha256, tensors_sha256
+from benchmarl_mates.digests import ChangedInputError, file_record, is_sha256, missing_digest, tensors_sha256
 from benchmarl_mates.models.external_network import load_module
 
 PREREQUISITES_FILE = "prerequisites.json"
-#: the kinds of prerequisite checkpoints (the other entries are outside networks, by setting)
+#: the kinds of prerequisite checkpoints (the other entries are outside networks, by setting, and derived files)
 CHECKPOINT_KINDS = ("solo", "expert")
+#: checkpoints given on a model config, recorded by that setting (passed back as it)
+GIVEN_CHECKPOINTS = ("model.checkpoint", "critic_model.checkpoint")
+#: files made from the recorded checkpoints (no setting gives them): recorded by path and sha256
+DERIVED_RECORDS = ("demonstrations",)
 #: the fields of a record that are text where present (a checkpoint's ``path``, a network's ``source``, required)
 RECORD_TEXT = frozenset({"path", "source", "sha256", "state_sha256"})
 
@@ -67,7 +73,7 @@ def read_prerequisites(folder: str | Path) -> Dict[str, Dict]:
     for name, record in records.items():
         if not isinstance(record, dict):
             raise unreadable(f"{name}: {record!r} is not a record")
-        needed = "path" if name in CHECKPOINT_KINDS else "source"
+        needed = "path" if name in CHECKPOINT_KINDS + GIVEN_CHECKPOINTS + DERIVED_RECORDS else "source"
         for field in sorted({needed} | (RECORD_TEXT & set(record))):
             if not isinstance(record.get(field), str):
                 raise unreadable(f"{name}: its {field} is {record.get(field)!r}, not text")
@@ -79,17 +85,22 @@ def read_prerequisites(folder: str | Path) -> Dict[str, Dict]:
 
 def compare_inputs(recorded: Dict[str, Dict], rebuilt: Dict[str, Dict], where: str, fix: str) -> None:
     """Refuses a rebuilt run whose inputs are not the recorded ones (``where``: the record's
-    file): the same entries, each with the same digests; an old record's entries are
-    compared by path alone, said in one line."""
+    file): the same entries, each with the same digests; an entry without one is refused, as
+    a cache record without one is (``digests.missing_digest``)."""
+    if set(rebuilt) - set(recorded) == set(DERIVED_RECORDS) and set(recorded) < set(rebuilt):
+        # derived from the recorded solo checkpoint (by its sha256), which is compared below
+        print(f"[benchmarl-mates] {where} was written before demonstrations were recorded: they are the recorded solo "
+              "checkpoint's, compared by its sha256", flush=True)
+        rebuilt = {k: v for k, v in rebuilt.items() if k not in DERIVED_RECORDS}
     if set(recorded) != set(rebuilt):
         raise ChangedInputError(f"The run was built on {sorted(recorded) or 'no prerequisite'} ({where}), rebuilt "
                                 f"it takes {sorted(rebuilt) or 'none'}: {fix}.")
     for name, record in recorded.items():
         digests = [k for k in ("sha256", "state_sha256") if k in record]
         if not digests:
-            print(f"[benchmarl-mates] {where} records {name} without a digest (an earlier version): it is taken "
-                  "by its path, its content cannot be compared", flush=True)
-            continue
+            raise ChangedInputError(missing_digest(where, f"{name} ({record.get('path') or record.get('source')})",
+                                                   "Train the run again (its records then hold every input's "
+                                                   "sha256)."))
         for key in digests:
             if str(rebuilt[name].get(key)).lower() != record[key].lower():
                 shown = record.get("path") or record.get("source")

@@ -23,7 +23,7 @@ from benchmarl_mates.checkpoints import (
     load_checkpoint,
     network_state,
 )
-from benchmarl_mates.digests import check_content
+from benchmarl_mates.digests import check_content, missing_digest
 from benchmarl_mates.losses import family_name
 from benchmarl_mates.option_checks import check_options
 from benchmarl_mates.prerequisites.cache import cache_setting, default_cache_dir
@@ -271,8 +271,7 @@ def _check_recorded_checkpoint(checkpoint: str, folder: Path, record: Dict[str, 
     ``folder``) describes: the record holds what the checks here read, so a file replaced
     under its name (another seed's, a renamed one) would pass them as the recorded run."""
     if "checkpoint_sha256" not in record:
-        raise CheckpointError(f"The {kind} record {folder / MANIFEST} holds no digest of its checkpoint (written by an "
-                              f"earlier version), so {checkpoint} cannot be known by its content. {fix}")
+        raise CheckpointError(missing_digest(folder / MANIFEST, f"its {kind} checkpoint {checkpoint}", fix))
     # the entry's own checkpoint, and those of the runs it replaced (kept for the runs built on them)
     # (paths as named, links not followed: find_record)
     recorded = {Path(os.path.abspath(folder / r["checkpoint"])): r["checkpoint_sha256"]

@@ -36,6 +36,7 @@ from benchmarl_mates.models.external_network import EXTERNAL
 from benchmarl_mates.models.mates import MatesFields
 from benchmarl_mates.models.roles import SoloBackedConfig
 from benchmarl_mates.option_checks import check_algorithm, check_experiment, check_option, settings_from, trained_frames
+from benchmarl_mates.digests import file_record
 from benchmarl_mates.prerequisites.demonstrations import Demonstrations
 from benchmarl_mates.prerequisites.record import checkpoint_record, outside_network_record, write_prerequisites
 from benchmarl_mates.prerequisites.run import algorithm_fields, algorithm_name, PrerequisiteRun, spec_shapes
@@ -223,6 +224,7 @@ class PrerequisiteStep:
                     setting = ("model.checkpoint" if config is self.experiment.model_config
                                else "critic_model.checkpoint")
                     self.solo_checkpoint(task, narrower, given=config.checkpoint, given_as=setting)
+                    self.write_record(setting, checkpoint_record(config.checkpoint))  # by content, as solo's
             unset = [c for c in loading if c.checkpoint is None]
             if unset:
                 checkpoint = self.solo_checkpoint(task, narrower)
@@ -363,13 +365,16 @@ class PegMarlStep(PrerequisiteStep):
 
     def prepare_own(self, task: str) -> None:
         checkpoint = self.solo_checkpoint(task)
-        self.experiment.demonstrations = Demonstrations(
+        demonstrations = Demonstrations(
             solo=self.solo_phase(task),
             checkpoint=checkpoint,
             transitions=self.settings.demonstrations,
             deterministic=self.settings.deterministic_demonstrations,
-        ).load()
+        )
+        self.experiment.demonstrations = demonstrations.load()
         self.record_prerequisite("solo", checkpoint)  # the policy the demonstrations came from
+        self.write_record("demonstrations", {**file_record(demonstrations.path),
+                                             "transitions": self.settings.demonstrations})
 
 
 class R2bcStep(PrerequisiteStep):
