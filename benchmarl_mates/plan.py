@@ -13,6 +13,7 @@ so and the aggregate leaves it out of the method's name.
 """
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Mapping, Optional, Sequence
 
@@ -28,7 +29,9 @@ from benchmarl_mates.algorithms.r2bc import R2bc
 from benchmarl_mates.losses import DESCRIPTIONS, NO_CRITIC, SOLO_CRITIC
 from benchmarl_mates.methods import CLASSIC_VMAS, METHODS
 from benchmarl_mates.models.roles import SoloBackedConfig
+from benchmarl_mates.models.solo_network import model_config_from_dict
 from benchmarl_mates.prerequisites.step import step_class
+from benchmarl_mates.tasks.registry import PROFILES, profile_of
 
 #: solo.* entries that only a solo phase reads (the multi-agent run never does)
 SOLO_PHASE = ("select", "experiment", "algorithm", "retrain", "cache_dir")
@@ -142,6 +145,9 @@ def _verdict(option: str, plan: RunPlan, method) -> tuple:
             return None, f"under {plan.algorithm} the policy is the Q-network and no critic is built"
         if _is(plan, R2bc):
             return None, "R2BC's learner is an actor alone; its critic is never built"
+        if rest == "lr" and _shares_encoder(plan):
+            return None, (f"on {plan.task} actor and critic share the solo network's encoder, which one optimizer "
+                          "trains at model.lr; set model.lr")
         if rest.split(".")[0] in ("train_head", "adapter_init", "adapter_input_norm", "checkpoint") and \
                 solo.get("policy") and not solo.get("critic") and isinstance(critic, SoloBackedConfig):
             return None, "solo.policy came without solo.critic, so the critic is BenchMARL's MLP from scratch"
@@ -155,6 +161,17 @@ def _verdict(option: str, plan: RunPlan, method) -> tuple:
             return f"{method.label}", None
         return None, f"{head}.* is read by {OPTION_SCOPES[f'{head}.*'].where[4:]} alone"
     return "the algorithm" if head == "algorithm" else "the run", None
+
+
+def _shares_encoder(plan: RunPlan) -> bool:
+    """Whether actor and critic train as one (``algorithms/shared.py``, under IPPO): the
+    task's solo network shares an encoder between them (POGEMA's ResNet), and the actor
+    holds one (the Random policy's does not)."""
+    if plan.algorithm != "ippo" or plan.task not in PROFILES or plan.method == "random":
+        return False
+    network = model_config_from_dict(profile_of(plan.task).solo_network()).associated_class()
+    names = getattr(network, "shared_module_names", None)
+    return isinstance(inspect.getattr_static(network, "shared_module_names", None), staticmethod) and bool(names())
 
 
 def _is(plan: RunPlan, base: type) -> bool:

@@ -206,3 +206,49 @@ def test_pegmarls_demonstrations_are_known_by_content_recorded_and_leave_the_ran
     checkpoint.write_bytes(b"seed 1")
     os.utime(checkpoint, ns=(stat.st_atime_ns, stat.st_mtime_ns))
     assert Demonstrations(run, str(checkpoint), 200, True).path != key
+
+
+def test_a_critic_rate_on_pogemas_shared_encoder_is_refused_not_ignored(tmp_path, capsys):
+    """POGEMA's actor and critic share the encoder, trained by one Adam at model.lr: a
+    critic_model.lr there was accepted and read by nothing."""
+    line = "critic_model.lr=0.001: nothing in this run reads it (on pogema/lifelong actor and critic share"
+    assert check.main(["task=pogema/lifelong", "experiment=ci", "model=mates", "critic_model.lr=1e-3"]) == 1
+    assert line in capsys.readouterr().err
+    with pytest.raises(ValueError, match=r"^" + line.replace("(", r"\(")):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "pogema/lifelong", "critic_model.lr=1e-3"))
+
+
+def test_the_team_check_of_a_run_returns_the_notes_the_check_prints():
+    """Half of Navigation's agent lidar left in o_i: the check named the rays as a note, a
+    plugin's run (prerequisites/step.py, check_plugin) dropped it; the run's team check now
+    returns it, and the step prints it."""
+    from benchmarl.environments import task_config_registry
+    from omegaconf import OmegaConf
+
+    from benchmarl_mates.tasks.neighbours import check_mask_in_counterpart, check_team_episodes, counterpart_envs
+    from benchmarl_mates.tasks.registry import profile_of
+
+    config = OmegaConf.to_container(compose_config(["algorithm=ippo", "model=mates", "task=vmas/navigation"]).task,
+                                    resolve=True)
+    task = task_config_registry["vmas/navigation"].get_task(config)
+    half = torch.arange(18) >= 12  # rays 6-11 left in o_i
+    torch.manual_seed(0)
+    alone = check_mask_in_counterpart(task, "agents", (18,), half, "here", True, envs=counterpart_envs(config["n_agents"]))
+    notes = check_team_episodes(task, profile_of("vmas/navigation"), "agents", (18,), half, alone, "here", True)
+    assert any("are constant in the counterpart's episodes and moved in the team's, as N_i's do" in n for n in notes)
+
+
+def test_a_solo_checkpoint_from_outside_the_cache_is_read_by_its_own_frames_not_a_missing_record(tmp_path):
+    """A fig2 run given a plain BenchMARL checkpoint (no cache entry, so no run.json): the
+    lane's copy and the aggregate said its "run record is gone: restore the solo cache entry"."""
+    from benchmarl_mates.reproduce.lane import solo_run_record
+
+    cached = Path(solo_run(tmp_path, cache=tmp_path / "other").checkpoint())
+    plain = tmp_path / "plain" / "ippo_navigation_mlp__1" / "checkpoints" / cached.name
+    plain.parent.mkdir(parents=True)
+    shutil.copyfile(cached, plain)
+    (tmp_path / "run").mkdir()
+    experiment = experiment_from_overrides(ci_overrides(tmp_path / "run", "mates", "vmas/navigation",
+                                                        f"solo.checkpoint={plain}"))
+    record = solo_run_record(Path(experiment.folder_name))
+    assert record == {"frames": torch.load(plain, weights_only=True)["state"]["total_frames"], "checkpoint": str(plain)}

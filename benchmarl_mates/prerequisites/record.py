@@ -2,7 +2,8 @@
 known by its content (``digests.py``), so that whatever rebuilds the run (the evaluator, the
 inspection) compares before it reuses.
 
-    {"solo": {"path": <absolute>, "sha256": <hex>, "frames": <the checkpoint's own counter>},
+    {"solo": {"path": <absolute>, "sha256": <hex>, "frames": <the checkpoint's own counter>,
+              "from_cache": <a cache entry's, or given as solo.checkpoint>},
      "expert": {...},                                      # the checkpoints, by kind
      "model.checkpoint": {"path": ..., "sha256": ..., "frames": ...},    # one given on a model config
      "solo.policy": {"source": <absolute file>, "path": ..., "sha256": ...},   # a TorchScript file

@@ -265,8 +265,9 @@ class PrerequisiteStep:
                     alone = check_mask_in_counterpart(experiment.task, group, shape, mask, where,
                                                       experiment.continuous_actions, envs=counterpart_envs(agents))
                 team_mask = None if team_of_one(agents) else mask  # a team of one: said at the start
-                check_team_episodes(experiment.task, profile, group, shape, team_mask, alone, where,
-                                    experiment.continuous_actions)
+                for note in check_team_episodes(experiment.task, profile, group, shape, team_mask, alone, where,
+                                                experiment.continuous_actions):
+                    print(f"[benchmarl-mates] note: {note}", flush=True)  # the check's notes, in the same words
 
     def solo_view(self, task: str) -> Dict:
         """Where N_i is in the observation and what the task's single-agent counterpart
@@ -280,10 +281,12 @@ class PrerequisiteStep:
         return {"key": key, **view}
 
     def record_prerequisite(self, kind: str, checkpoint: str) -> None:
-        """Records the ``kind`` checkpoint (its path, digest and frames): what
+        """Records the ``kind`` checkpoint (its path, digest and frames, and whether it is a
+        cache entry's, ``from_cache``, or one the user gave as ``<kind>.checkpoint``): what
         ``benchmarl_mates.evaluate`` passes back as ``<kind>.checkpoint``, and compares."""
         self.prerequisites[kind] = str(Path(checkpoint).expanduser().resolve())
-        self.write_record(kind, checkpoint_record(checkpoint))
+        settings = self.expert_settings if kind == "expert" else self.solo
+        self.write_record(kind, {**checkpoint_record(checkpoint), "from_cache": not settings.checkpoint})
 
     def write_record(self, name: str, record: Dict) -> None:
         """Adds ``record`` to ``<experiment folder>/prerequisites.json`` (all so far, atomically)."""

@@ -55,11 +55,15 @@ def find_run(runs: Path, overrides: Iterable[str]) -> Optional[Path]:
 def solo_run_record(experiment: Path) -> Optional[Dict]:
     """The ``run.json`` of the solo phase the experiment transferred (``None``: it transferred
     none); one named in its ``prerequisites.json`` whose record is gone is refused (its
-    frames would read as 0)."""
+    frames would read as 0); a checkpoint the user gave (``solo.checkpoint``, outside any
+    cache entry) has no such record: its own frame counter, as recorded."""
     prerequisites = experiment / PREREQUISITES_FILE
-    solo = read_prerequisites(experiment).get("solo", {}).get("path")
+    recorded = read_prerequisites(experiment).get("solo", {})
+    solo = recorded.get("path")
     if not solo:
         return None
+    if recorded.get("from_cache") is False:  # solo.checkpoint: a user's run, no cache record; its own frame counter
+        return {"frames": recorded.get("frames") or 0, "checkpoint": solo}
     record = Path(solo).parent.parent.parent / "run.json"
     if not record.is_file():
         raise FileNotFoundError(f"{prerequisites} names the solo checkpoint {solo}, whose run record {record} is "

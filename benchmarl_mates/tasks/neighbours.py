@@ -158,12 +158,12 @@ def check_mask_in_team(alone: torch.Tensor, team: torch.Tensor, mask: torch.Tens
 
 
 def check_team_episodes(task, profile: TaskProfile, group: str, shape: Sequence[int], mask: Optional[torch.Tensor],
-                        alone: Optional[torch.Tensor], where: str, continuous_actions: bool) -> None:
+                        alone: Optional[torch.Tensor], where: str, continuous_actions: bool) -> List[str]:
     """What a run checks of a plugin's team (as the check command does): on whole team
     episodes of the built ``task`` (random actions, :data:`CHECK_ENVS` environments), the mask
     against N_i's signature (:func:`check_mask_in_team`, with the counterpart's ``alone``; no
     mask: not checked), and the profile's episode metrics as a run reads them
-    (``tasks.metrics.check_metric_table``)."""
+    (``tasks.metrics.check_metric_table``). Returns the mask's notes, which the check prints."""
     env = task.get_env_fun(num_envs=CHECK_ENVS, continuous_actions=continuous_actions, seed=0, device="cpu")()
     try:
         steps = check_steps(task.max_steps(env))
@@ -172,6 +172,6 @@ def check_team_episodes(task, profile: TaskProfile, group: str, shape: Sequence[
         env.close()
     key = (group, "observation")
     team = torch.cat([rollout.get(key), rollout.get(("next", *key))], dim=0).reshape(-1, *shape)
-    if mask is not None:
-        check_mask_in_team(alone, team, mask, where, steps)
+    notes = check_mask_in_team(alone, team, mask, where, steps) if mask is not None else []
     random_episode_metrics(rollout, profile.episode_metrics, task.config, profile.headline, profile.lower_is_better)
+    return notes
