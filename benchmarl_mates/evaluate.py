@@ -54,6 +54,7 @@ from benchmarl_mates.compose import compose_config, experiment_from_overrides
 from benchmarl_mates.intervals import mean_ci95
 from benchmarl_mates.losses import DESCRIPTIONS
 from benchmarl_mates.metrics import held_out_metrics
+from benchmarl_mates.override_hints import path_override
 from benchmarl_mates.tasks.registry import profile_of
 
 #: overrides an evaluation replaces: team size, folders, loggers, prerequisite checkpoints
@@ -188,9 +189,9 @@ def run_overrides(folder: Path) -> Tuple[List[str], str]:
                 check_content(record["path"], record["sha256"], f"The {name} checkpoint", str(where),
                               fix[0].upper() + fix[1:] + ".")
             load_checkpoint(record["path"], fix=fix)
-            overrides = [o for o in overrides if given_options([o])[0] != setting] + [f"{setting}={record['path']}"]
+            overrides = [o for o in overrides if given_options([o])[0] != setting] + [path_override(setting, record["path"])]
         elif name not in DERIVED_RECORDS:  # an outside network, by the setting that gave it: its source as recorded
-            overrides = [o for o in overrides if not o.lstrip("+").startswith(f"{name}=")] + [f"{name}={record['source']}"]
+            overrides = [o for o in overrides if not o.lstrip("+").startswith(f"{name}=")] + [path_override(name, record["source"])]
     # the rebuild reads the recorded checkpoints: what only the solo phase read (solo.select, ...) its plan reads no more
     try:
         unread = plan_of(compose_config(overrides, config_name), check=False).unread()
@@ -282,7 +283,7 @@ def evaluate_team_sizes(
     results = {}
     output = {"task": task, "headline": profile.headline, "metrics": results}
     for size in tqdm(sizes, desc="team sizes"):
-        sized = [*overrides, f"task.{profile.team_key}={size}", f"experiment.save_folder={scratch}",
+        sized = [*overrides, f"task.{profile.team_key}={size}", path_override("experiment.save_folder", scratch),
                  "experiment.loggers=[]", "experiment.create_json=false"]
         if checkpoint is not None:
             experiment = rebuilt_run(sized, config_name, checkpoint)

@@ -39,6 +39,7 @@ from benchmarl_mates.evaluate import latest_checkpoint, on_device, rebuilt_run, 
 from benchmarl_mates.intervals import mean_ci95
 from benchmarl_mates.models.mates import Mates
 from benchmarl_mates.models.roles import role_models
+from benchmarl_mates.override_hints import path_override
 from benchmarl_mates.tasks.metrics import first_episode
 from benchmarl_mates.tasks.profile import task_name
 from benchmarl_mates.tasks.registry import profile_of
@@ -58,7 +59,7 @@ def rebuild(checkpoint: Path, n_agents: Optional[int] = None, device: Optional[s
     # the evaluator's overrides leave the team size out (it sets its own): the training one here
     team = [f"task.{team_key}={n_agents or training_team_size(checkpoint.parent.parent, team_key)}"]
     return rebuilt_run(
-        [*overrides, *team, f"experiment.save_folder={tempfile.mkdtemp(prefix='mates_inspection_')}",
+        [*overrides, *team, path_override("experiment.save_folder", tempfile.mkdtemp(prefix="mates_inspection_")),
          "experiment.loggers=[]", "experiment.create_json=false"],
         config_name, checkpoint,
     )

@@ -10,6 +10,16 @@ from typing import List, Sequence
 _HOME_VALUE = re.compile(r"^(?P<key>\+{0,2}[A-Za-z_][\w.@/-]*)=(?P<value>~.*)$")
 
 
+def path_override(key: str, value: str) -> str:
+    """``key='value'``, quoted for Hydra's grammar, which refuses a path with non-ASCII letters
+    or spaces unquoted: how a recorded path is passed back. In a quoted value a backslash is
+    literal but before a quote or at the end, and ``${`` would be an interpolation: those
+    are escaped."""
+    escaped = re.sub(r"(\\*)'", lambda m: m[1] * 2 + "\\'", str(value))
+    escaped = re.sub(r"(\\+)$", lambda m: m[1] * 2, escaped).replace("${", "\\${")
+    return f"{key}='{escaped}'"
+
+
 def home_hints(overrides: Sequence[str]) -> List[str]:
     """One line per override whose value starts with an unquoted ``~``, naming the setting,
     the path and the spelling that works (quoted for Hydra, ``~`` would reach BenchMARL's

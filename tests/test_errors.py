@@ -1276,7 +1276,7 @@ def test_an_outside_network_that_cannot_run_frozen_is_refused_naming_the_setting
     monkeypatch.syspath_prepend(str(tmp_path))
     monkeypatch.delitem(sys.modules, "outside_faults", raising=False)
     with pytest.raises(ValueError, match=message):
-        experiment_from_overrides(ci_overrides(tmp_path, "mates_nh", "vmas/navigation", f"solo.policy=outside_faults:{factory}"))
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", f"solo.policy=outside_faults:{factory}"))
 
 
 def test_a_cache_entry_whose_checkpoint_was_replaced_under_its_name_is_refused(tmp_path, trained_cache, monkeypatch):
@@ -1355,7 +1355,7 @@ def test_the_evaluator_takes_an_outside_policy_by_its_recorded_content(tmp_path,
     elsewhere.mkdir()
     monkeypatch.chdir(elsewhere)
     overrides, config_name = run_overrides(checkpoint.parent.parent)
-    assert f"solo.policy={tmp_path / 'actor.pt'}" in overrides
+    assert f"solo.policy='{tmp_path / 'actor.pt'}'" in overrides
     results = evaluate_team_sizes(overrides, checkpoint, [2], 1, seed=1000, config_name=config_name)
     assert results["metrics"][2]["completion"]["n"] == 1
     save(1)  # the same name, other weights
