@@ -18,7 +18,7 @@ from omegaconf import DictConfig, OmegaConf
 from benchmarl_mates.algorithms.task_fit import check_algorithm_task
 from benchmarl_mates.methods import check_method_algorithm, METHODS
 from benchmarl_mates.option_checks import check_option
-from benchmarl_mates.plan import plan_of, RunPlan
+from benchmarl_mates.plan import plan_of, RunPlan, write_plan
 from benchmarl_mates.tasks.registry import check_task_config
 
 
@@ -132,11 +132,13 @@ def check_save_folder(save_folder) -> None:
 
 
 class TaskConfigCheck(Callback):
-    """``on_job_start``: :func:`check_job_task`. Hydra turns a callback's exceptions into
-    warnings and goes on, so a failed check ends the job with its message (SystemExit)."""
+    """``on_job_start``: :func:`check_job_task`, then the run's plan written beside its
+    ``.hydra`` record (``plan.json``). Hydra turns a callback's exceptions into warnings and
+    goes on, so a failed check ends the job with its message (SystemExit)."""
 
     def on_job_start(self, config: DictConfig, **kwargs: Any) -> None:
         try:
-            check_job_task(config)
+            plan = check_job_task(config)
         except ValueError as error:
             raise SystemExit(f"benchmarl_mates: {error}") from error
+        write_plan(plan, config.hydra.runtime.output_dir)  # beside the job's .hydra record

@@ -14,7 +14,10 @@ so and the aggregate leaves it out of the method's name.
 from __future__ import annotations
 
 import inspect
+import dataclasses
+import json
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Dict, List, Mapping, Optional, Sequence
 
 from omegaconf import DictConfig, OmegaConf
@@ -24,6 +27,7 @@ from benchmarl.hydra_config import (
 )
 
 from benchmarl_mates.algorithms.option_scope import OPTION_SCOPES, RunFacts
+from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.algorithms.pegmarl import PegMarl
 from benchmarl_mates.algorithms.r2bc import R2bc
 from benchmarl_mates.losses import DESCRIPTIONS, NO_CRITIC, SOLO_CRITIC
@@ -33,6 +37,8 @@ from benchmarl_mates.models.solo_network import model_config_from_dict
 from benchmarl_mates.prerequisites.step import step_class
 from benchmarl_mates.tasks.registry import PROFILES, profile_of
 
+#: the plan's file, beside the run's Hydra record (``.hydra``) in the job's output folder
+PLAN_FILE = "plan.json"
 #: solo.* entries that only a solo phase reads (the multi-agent run never does)
 SOLO_PHASE = ("select", "experiment", "algorithm", "retrain", "cache_dir")
 #: the top-level nodes whose options are about the job, not what the run learns
@@ -81,10 +87,53 @@ class RunPlan:
                              "would change nothing. Drop it.")
 
     def record(self) -> Dict[str, Any]:
-        """The plan as plain data (json)."""
+        """The plan as plain data (``plan.json``): the method, algorithm and task, each given
+        option with its verdict, the configs as built, the option checks' notes."""
         return {"method": self.method, "label": self.label, "algorithm": self.algorithm, "task": self.task,
                 "options": {k: {"value": _plain(self.values.get(k)), "read_by": r, "unread": w}
-                            for k, (r, w) in sorted(self.verdicts.items())}}
+                            for k, (r, w) in sorted(self.verdicts.items())},
+                "built": {"actor": _fields(self.built.model_config), "critic": _fields(self.built.critic_model_config),
+                          "algorithm": _fields(self.algorithm_config), "experiment": _fields(self.built.config)},
+                "notes": list(self.notes)}
+
+
+@dataclass(frozen=True)
+class RecordedPlan:
+    """A run's ``plan.json`` as read back: what its readers ask of a plan (its label, and
+    whether it read an option)."""
+
+    label: str
+    verdicts: Dict[str, tuple]
+
+    def reads(self, option: str) -> bool:
+        return self.verdicts.get(option, (None, None))[0] is not None
+
+
+def write_plan(plan: RunPlan, folder: str | Path) -> Path:
+    """Writes ``plan`` to ``<folder>/plan.json`` (atomically); returns the path."""
+    path = Path(folder) / PLAN_FILE
+    write_text_atomically(path, json.dumps(plan.record(), indent=1, default=str))
+    return path
+
+
+def read_plan(folder: str | Path) -> Optional[RecordedPlan]:
+    """The plan a run recorded in ``folder`` (``None``: a run from before plans were written,
+    whose plan its readers build again); a file that cannot be read is named with the fix."""
+    path = Path(folder) / PLAN_FILE
+    if not path.is_file():
+        return None
+    try:
+        record = json.loads(path.read_text())
+        verdicts = {k: (v["read_by"], v["unread"]) for k, v in record["options"].items()}
+        return RecordedPlan(str(record["label"]), verdicts)
+    except (ValueError, KeyError, TypeError, AttributeError) as error:
+        raise ValueError(f"{path} cannot be read ({type(error).__name__}: {error}): it was cut or changed by hand; "
+                         "restore it, or delete it to have the plan built again from the run's .hydra record.") from None
+
+
+def _fields(config: Any) -> Dict[str, Any]:
+    """A config dataclass's fields as plain data (classes and other objects by their text)."""
+    return {f.name: _plain(getattr(config, f.name)) for f in dataclasses.fields(config)}
 
 
 def _plain(value: Any) -> Any:
@@ -120,8 +169,10 @@ def plan_of(config: DictConfig, choices: Optional[Mapping[str, str]] = None,
     method = METHODS.get(model)
     label = method.label if method else ("Classic MARL" if model == CLASSIC_VMAS else model)
     plan = RunPlan(model, label, algorithm, task, built, algorithm_config, checked=step is not None and check)
-    for option in dict.fromkeys(given_options(overrides or [])):
-        plan.values[option] = OmegaConf.select(config, option, default=None)
+    written = dict(zip(given_options(overrides or []), (o.partition("=")[2] for o in overrides or [])))
+    for option in written:
+        # a group's choice (algorithm=ippo) as written; an option at the value the run composed
+        plan.values[option] = written[option] if "." not in option else OmegaConf.select(config, option, default=None)
         plan.verdicts[option] = _verdict(option, plan, method)
     plan.notes.extend(notes)
     return plan

@@ -252,3 +252,24 @@ def test_a_solo_checkpoint_from_outside_the_cache_is_read_by_its_own_frames_not_
                                                         f"solo.checkpoint={plain}"))
     record = solo_run_record(Path(experiment.folder_name))
     assert record == {"frames": torch.load(plain, weights_only=True)["state"]["total_frames"], "checkpoint": str(plain)}
+
+
+def test_the_job_writes_its_plan_beside_its_hydra_record_and_readers_read_it(tmp_path):
+    """plan.json: what the run reads, written once by the job's check (benchmarl.run's and a
+    reproduce job's) in the job's output folder; the aggregate reads it there."""
+    from omegaconf import open_dict
+
+    from benchmarl_mates.hydra_callbacks import TaskConfigCheck
+    from benchmarl_mates.plan import PLAN_FILE, read_plan
+
+    config = compose_config(["scale=mini", "algorithm=isac", "task=vmas/discovery_lidar", "model=layers/mlp",
+                             "solo.select=best_headline"], "reproduce")
+    with open_dict(config):
+        config.hydra.runtime.output_dir = str(tmp_path)
+    TaskConfigCheck().on_job_start(config)
+    recorded = read_plan(tmp_path)
+    assert recorded.label == "Classic MARL" and not recorded.reads("solo.select") and recorded.reads("task")
+    (tmp_path / PLAN_FILE).write_text('{"label": "MATES"')
+    with pytest.raises(ValueError, match=r"plan.json cannot be read \(JSONDecodeError: .*\): it was cut or changed by "
+                                         r"hand; restore it, or delete it"):
+        read_plan(tmp_path)

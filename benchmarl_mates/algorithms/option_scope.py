@@ -1,10 +1,12 @@
 """Where each option of this package means something, and which values switch learning off:
-one table (:data:`OPTION_SCOPES`), consulted by the prerequisite step before anything
-trains (:func:`check_scopes`), each refusal one line naming the option and the fix.
+one table (:data:`OPTION_SCOPES`), consulted by the prerequisite step's option checks,
+which the run's plan (``plan.py``) runs before anything trains (:func:`check_scopes`),
+each refusal one line naming the option and the fix.
 
 An option set where it means nothing is refused (``+algorithm.critic_warmup_frames`` under
 IPPO, ``model.train_head=true`` on an actor), unless a run could set it for every method (a
-scale's ``solo.*``): then the set-up says in one line that it is not read. A value that
+scale's ``solo.*``): then the set-up says in one line that it is not read (the plan judges
+each ``solo.*`` option given on the command line finer: what of the run reads it). A value that
 switches learning off or cannot mean what it says is refused (a warm-up as long as the run:
 the actor never trains; one that is not a whole number of batches), or,
 where one could want it, said in one line (``algorithm.critic_coef=0``: the critic never

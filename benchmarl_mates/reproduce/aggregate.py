@@ -33,7 +33,7 @@ from omegaconf import DictConfig, ListConfig, OmegaConf
 
 from benchmarl_mates.intervals import iqm_ci95, mean_ci95
 from benchmarl_mates.compose import compose_config
-from benchmarl_mates.plan import given_options, plan_of
+from benchmarl_mates.plan import given_options, plan_of, read_plan
 from benchmarl_mates.prerequisites.record import PREREQUISITES_FILE
 from benchmarl_mates.reproduce.job import read_status
 from benchmarl_mates.reproduce.lane import COMMITTED_FILE, solo_run_record
@@ -78,9 +78,9 @@ class Run:
         self.algorithm, self.task = choices["algorithm"], choices["task"]
         self.seed = int(overrides.get("seed", 0))
         config = OmegaConf.load(folder / ".hydra" / "config.yaml")
-        #: what the run read (plan.py, of its overrides composed again): a setting nothing of it read names nothing
+        #: what the run read (its plan.json; a run from before plans were written: its overrides composed again)
         app = OmegaConf.select(hydra, "job.config_name") or ("reproduce" if "scale" in overrides else "config")
-        plan = plan_of(compose_config(given, app), check=False)
+        plan = read_plan(folder) or plan_of(compose_config(given, app), check=False)
         self.base_method = plan.label
         self.adapter_start = [overrides["model.adapter_init"]] if "model.adapter_init" in overrides else []
         #: settings beyond the run's cell, budget, method, adapter start and seed that the run read, with the

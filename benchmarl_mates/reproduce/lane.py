@@ -9,7 +9,7 @@
 ``find`` prints the run folder whose Hydra overrides are these (the keys that name no run
 folder, ``reproduce.*`` and ``scale``, left out on both sides). ``copy`` writes the run's
 kilobytes into ``target``: its Hydra record (``.hydra/{config,overrides,hydra}.yaml``),
-``team_sizes.json`` and ``.csv`` (fig3, fig4), the experiment's json files (the marl-eval
+``team_sizes.json`` and ``.csv`` (fig3, fig4), its ``plan.json``, the experiment's json files (the marl-eval
 evaluations: returns and task metrics; ``prerequisites.json``) under ``experiment/``,
 ``committed.json`` (the package commit the run ran from and its solo run's record) and,
 last, ``status.json`` (state and costs), whose presence marks the copy complete. Never
@@ -29,6 +29,7 @@ from typing import Dict, Iterable, List, Optional
 import yaml
 
 from benchmarl_mates.atomic_write import write_text_atomically
+from benchmarl_mates.plan import PLAN_FILE
 from benchmarl_mates.prerequisites.record import PREREQUISITES_FILE, read_prerequisites
 from benchmarl_mates.prerequisites.run import read_record
 from benchmarl_mates.reproduce.job import read_status
@@ -96,7 +97,7 @@ def copy_run(folder: Path, target: Path, commit: str) -> Path:
     (target / "experiment").mkdir(exist_ok=True)
     for name in HYDRA_FILES:
         shutil.copyfile(folder / ".hydra" / name, target / ".hydra" / name)
-    for name in TEAM_SIZE_FILES:
+    for name in (*TEAM_SIZE_FILES, PLAN_FILE):
         if (folder / name).is_file():
             shutil.copyfile(folder / name, target / name)
     for path in experiment.glob("*.json"):
