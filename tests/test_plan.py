@@ -273,3 +273,20 @@ def test_the_job_writes_its_plan_beside_its_hydra_record_and_readers_read_it(tmp
     with pytest.raises(ValueError, match=r"plan.json cannot be read \(JSONDecodeError: .*\): it was cut or changed by "
                                          r"hand; restore it, or delete it"):
         read_plan(tmp_path)
+
+
+def test_a_run_folder_without_room_is_refused_before_the_run_trains(tmp_path, monkeypatch):
+    """The cache's room was checked before a solo phase trained, the run folder's was not:
+    a full disk lost the trained run at its final save."""
+    import collections
+    import shutil as shutil_module
+
+    from benchmarl_mates.prerequisites import room
+
+    real = shutil_module.disk_usage
+    usage = collections.namedtuple("usage", "total used free")
+    monkeypatch.setattr(room.shutil, "disk_usage",
+                        lambda path: usage(1, 1, 1 << 10) if str(path).startswith(str(tmp_path)) else real(path))
+    with pytest.raises(OSError, match=r"^The run folder .* has 0 MiB free, but the run's checkpoint needs about [0-9.,]+ MiB: "
+                                      r"free space there, or set experiment.save_folder"):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation"))

@@ -140,6 +140,19 @@ def find_record(checkpoint: str | Path) -> Optional[Tuple[Path, Dict[str, Any]]]
     return None
 
 
+def checkpoint_bytes(experiment: Experiment) -> int:
+    """About what a checkpoint of ``experiment`` will take, from when it is set up: its losses'
+    state plus, off-policy with the buffer saved, its replay buffer when full (frames x bytes
+    a frame); the rest of BenchMARL's checkpoint (counters, the collector's state) is small."""
+    needed = saved_bytes({k: loss.state_dict() for k, loss in experiment.losses.items()})
+    if not experiment.on_policy and not experiment.config.exclude_buffer_from_checkpoint:
+        fake = experiment.test_env.fake_tensordict()
+        frame = sum(v.numel() * v.element_size() for v in fake.values(True, True)) / max(1, fake.numel())
+        frames = min(experiment.config.get_max_n_frames(False), experiment.config.off_policy_memory_size)
+        needed += int(2 * frames * frame)  # the buffer holds processed keys beside the env's
+    return int(needed * 1.1) + (1 << 20)
+
+
 class TrainingForbidden(RuntimeError):
     """A prerequisite run would train where nothing may (the evaluator, the inspection)."""
 
@@ -315,18 +328,6 @@ class PrerequisiteRun:
                 return cached
         return self.run()
 
-    @staticmethod
-    def _checkpoint_bytes(experiment: Experiment) -> int:
-        """About what the run's checkpoint will take: the experiment's state now plus,
-        off-policy, its replay buffer when full (frames x bytes a frame)."""
-        needed = saved_bytes(experiment.state_dict())
-        if not experiment.on_policy:
-            fake = experiment.test_env.fake_tensordict()
-            frame = sum(v.numel() * v.element_size() for v in fake.values(True, True)) / max(1, fake.numel())
-            frames = min(experiment.config.get_max_n_frames(False), experiment.config.off_policy_memory_size)
-            needed += int(2 * frames * frame)  # the buffer holds processed keys beside the env's
-        return int(needed * 1.1) + (1 << 20)
-
     def _trained_experiment(self, scratch: Path, selection: Optional[BestEvaluationCheckpoint]) -> Experiment:
         """The run's BenchMARL experiment, saved under ``scratch``, after training (once the
         disk has room for its checkpoint)."""
@@ -346,7 +347,7 @@ class PrerequisiteRun:
             ),
             callbacks=[selection] if selection is not None else None,
         )
-        self.entry.check_room(self._checkpoint_bytes(experiment), scratch)
+        self.entry.check_room(checkpoint_bytes(experiment), scratch)
         experiment.run()
         return experiment
 

@@ -15,7 +15,8 @@ expert-guided baselines' own inputs follow (PegMARL's demonstrations, as
 ``experiment.demonstrations``; R2BC's expert). Every input the run built on (the checkpoints,
 an outside network) is written with its digest to ``<experiment folder>/prerequisites.json``
 (``prerequisites/record.py``); the checkpoints' paths are kept as ``experiment.prerequisites``;
-the task's metric callbacks are attached.
+the task's metric callbacks are attached, and the check of the run folder's room
+(``prerequisites/room.py``).
 """
 from __future__ import annotations
 
@@ -38,6 +39,7 @@ from benchmarl_mates.models.roles import SoloBackedConfig
 from benchmarl_mates.option_checks import check_algorithm, check_experiment, check_option, settings_from, trained_frames
 from benchmarl_mates.digests import file_record
 from benchmarl_mates.prerequisites.demonstrations import Demonstrations
+from benchmarl_mates.prerequisites.room import RunFolderRoom
 from benchmarl_mates.prerequisites.record import checkpoint_record, outside_network_record, write_prerequisites
 from benchmarl_mates.prerequisites.run import algorithm_fields, algorithm_name, PrerequisiteRun, spec_shapes
 from benchmarl_mates.prerequisites.settings import configured_run, preserved_random_state, resolve_checkpoint, RunSettings
@@ -117,6 +119,7 @@ class PrerequisiteStep:
         self.prepare_models(name)
         self.prepare_own(name)
         self.experiment.prerequisites = dict(self.prerequisites)
+        self.attach_callbacks([RunFolderRoom()])
         if name in PROFILES:
             self.attach_callbacks(profile_of(name).callbacks())
 
