@@ -290,3 +290,26 @@ def test_a_run_folder_without_room_is_refused_before_the_run_trains(tmp_path, mo
     with pytest.raises(OSError, match=r"^The run folder .* has 0 MiB free, but the run's checkpoint needs about [0-9.,]+ MiB: "
                                       r"free space there, or set experiment.save_folder"):
         experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation"))
+
+
+def test_a_solo_record_whose_frames_were_edited_is_refused_not_plotted(tmp_path):
+    """Fig. 2 places a run after its solo phase's frames, read from the cache entry's run.json:
+    edited by hand, they shifted the x axis without a word. The run records them when built."""
+    import json
+
+    from benchmarl_mates.digests import ChangedInputError
+    from benchmarl_mates.reproduce.lane import solo_run_record
+
+    cache = tmp_path / "cache"
+    (tmp_path / "run").mkdir()
+    experiment = experiment_from_overrides(ci_overrides(tmp_path / "run", "mates", "vmas/navigation",
+                                                        f"solo.cache_dir={cache}"))
+    folder = Path(experiment.folder_name)
+    frames = solo_run_record(folder)["frames"]
+    (record,) = cache.rglob("run.json")
+    edited = json.loads(record.read_text())
+    edited["frames"] = frames * 10
+    record.write_text(json.dumps(edited))
+    with pytest.raises(ChangedInputError, match=rf"says its solo run trained {frames * 10} frames, but .*prerequisites.json "
+                                                rf"recorded {frames} when this run was built on it"):
+        solo_run_record(folder)

@@ -41,7 +41,7 @@ from benchmarl_mates.digests import file_record
 from benchmarl_mates.prerequisites.demonstrations import Demonstrations
 from benchmarl_mates.prerequisites.room import RunFolderRoom
 from benchmarl_mates.prerequisites.record import checkpoint_record, outside_network_record, write_prerequisites
-from benchmarl_mates.prerequisites.run import algorithm_fields, algorithm_name, PrerequisiteRun, spec_shapes
+from benchmarl_mates.prerequisites.run import algorithm_fields, algorithm_name, PrerequisiteRun, read_record, spec_shapes
 from benchmarl_mates.prerequisites.settings import configured_run, preserved_random_state, resolve_checkpoint, RunSettings
 from benchmarl_mates.prerequisites.solo import solo_phase
 from benchmarl_mates.tasks.counterpart import check_counterpart
@@ -285,11 +285,15 @@ class PrerequisiteStep:
 
     def record_prerequisite(self, kind: str, checkpoint: str) -> None:
         """Records the ``kind`` checkpoint (its path, digest and frames, and whether it is a
-        cache entry's, ``from_cache``, or one the user gave as ``<kind>.checkpoint``): what
+        cache entry's, ``from_cache``, with the frames its entry's ``run.json`` says the run
+        trained, or one the user gave as ``<kind>.checkpoint``): what
         ``benchmarl_mates.evaluate`` passes back as ``<kind>.checkpoint``, and compares."""
         self.prerequisites[kind] = str(Path(checkpoint).expanduser().resolve())
         settings = self.expert_settings if kind == "expert" else self.solo
-        self.write_record(kind, {**checkpoint_record(checkpoint), "from_cache": not settings.checkpoint})
+        record = {**checkpoint_record(checkpoint), "from_cache": not settings.checkpoint}
+        if record["from_cache"]:  # the frames its entry says it trained, as read now (Fig. 2's offset)
+            record["run_frames"] = read_record(Path(checkpoint).resolve().parent.parent.parent).get("frames")
+        self.write_record(kind, record)
 
     def write_record(self, name: str, record: Dict) -> None:
         """Adds ``record`` to ``<experiment folder>/prerequisites.json`` (all so far, atomically)."""

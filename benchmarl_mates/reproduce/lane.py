@@ -29,6 +29,7 @@ from typing import Dict, Iterable, List, Optional
 import yaml
 
 from benchmarl_mates.atomic_write import write_text_atomically
+from benchmarl_mates.digests import ChangedInputError
 from benchmarl_mates.plan import PLAN_FILE
 from benchmarl_mates.prerequisites.record import PREREQUISITES_FILE, read_prerequisites
 from benchmarl_mates.prerequisites.run import read_record
@@ -56,7 +57,8 @@ def find_run(runs: Path, overrides: Iterable[str]) -> Optional[Path]:
 def solo_run_record(experiment: Path) -> Optional[Dict]:
     """The ``run.json`` of the solo phase the experiment transferred (``None``: it transferred
     none); one named in its ``prerequisites.json`` whose record is gone is refused (its
-    frames would read as 0); a checkpoint the user gave (``solo.checkpoint``, outside any
+    frames would read as 0), as is one whose frames are not those the run recorded it with
+    (a hand-edited one would shift Fig. 2's x axis); a checkpoint the user gave (``solo.checkpoint``, outside any
     cache entry) has no such record: its own frame counter, as recorded."""
     prerequisites = experiment / PREREQUISITES_FILE
     recorded = read_prerequisites(experiment).get("solo", {})
@@ -69,7 +71,12 @@ def solo_run_record(experiment: Path) -> Optional[Dict]:
     if not record.is_file():
         raise FileNotFoundError(f"{prerequisites} names the solo checkpoint {solo}, whose run record {record} is "
                                 "gone: restore the solo cache entry (its run.json) before reading or copying this run.")
-    return read_record(record.parent)
+    read = read_record(record.parent)
+    if "run_frames" in recorded and read.get("frames") != recorded["run_frames"]:
+        raise ChangedInputError(f"{record} says its solo run trained {read.get('frames')} frames, but {prerequisites} "
+                                f"recorded {recorded['run_frames']} when this run was built on it: the record was changed "
+                                "since. Restore it (or the cache entry) before reading or copying this run.")
+    return read
 
 
 def finished(folder: Path) -> bool:
