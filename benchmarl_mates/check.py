@@ -73,7 +73,7 @@ def run_checks(overrides: Sequence[str]) -> None:
             check_experiment(experiment_config)
             check_algorithm(algorithm_config)
             trained_frames(experiment_config, algorithm_config.on_policy())
-    except (ValueError, TypeError, ConfigCompositionException) as error:
+    except (ValueError, TypeError, OSError, ConfigCompositionException) as error:
         raise CheckFailed(str(error).splitlines()[0]) from None
     for note in plan.notes:
         _say(f"note: {note}")
@@ -92,7 +92,10 @@ def run_checks(overrides: Sequence[str]) -> None:
     except Exception as error:
         raise CheckFailed(f"TaskProfile.solo_network gave no model config BenchMARL can build "
                           f"({type(error).__name__}: {error}).") from None
-    env = task.get_env_fun(num_envs=CHECK_ENVS, continuous_actions=continuous, seed=0, device="cpu")()
+    try:
+        env = task.get_env_fun(num_envs=CHECK_ENVS, continuous_actions=continuous, seed=0, device="cpu")()
+    except ValueError as error:  # the task's own words (a POGEMA map too small for its team)
+        raise CheckFailed(str(error).splitlines()[0]) from None
     try:
         groups = task.group_map(env)
         if len(groups) != 1:

@@ -19,6 +19,7 @@ from benchmarl_mates.algorithms.task_fit import check_algorithm_task
 from benchmarl_mates.methods import check_method_algorithm, METHODS
 from benchmarl_mates.option_checks import check_option
 from benchmarl_mates.plan import plan_of, RunPlan, write_plan
+from benchmarl_mates.prerequisites.step import check_restore_file
 from benchmarl_mates.tasks.registry import check_task_config
 
 
@@ -78,7 +79,7 @@ def check_restored_config(config: DictConfig) -> None:
     restore = config.experiment.get("restore_file")
     if not restore:
         return
-    folder = Path(str(restore)).expanduser().resolve().parent.parent
+    folder = check_restore_file(str(restore)).resolve().parent.parent
     records = [p / ".hydra" / "config.yaml" for p in [folder, *folder.parents][:4]]
     record = next((r for r in records if r.is_file()), None)
     if record is None:  # not a Hydra run: the algorithm config's step checks what its folder's name tells
@@ -139,6 +140,6 @@ class TaskConfigCheck(Callback):
     def on_job_start(self, config: DictConfig, **kwargs: Any) -> None:
         try:
             plan = check_job_task(config)
-        except ValueError as error:
+        except (ValueError, OSError) as error:
             raise SystemExit(f"benchmarl_mates: {error}") from error
         write_plan(plan, config.hydra.runtime.output_dir)  # beside the job's .hydra record

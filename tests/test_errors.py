@@ -1556,3 +1556,15 @@ def test_the_aggregate_marks_points_that_fewer_seeds_give_than_their_method_ran(
         str(n): {"steps_to_complete": {"values": [float(n)]}} for n in (2, 4, 8)}}))
     table = agg.aggregate("fig4", tmp_path / "runs", tmp_path / "fig4").read_text()
     assert "fewer seeds" not in table and (tmp_path / "fig4" / "partial_points.txt").read_text() == ""
+
+
+@pytest.mark.parametrize("case", list(BAD_OVERRIDES))
+def test_the_check_refuses_each_bad_override_as_a_run_does(case, capsys):
+    """The check command and a run refuse alike, in the same words (the run's plan)."""
+    from benchmarl_mates import check
+
+    overrides, message = BAD_OVERRIDES[case]
+    task = [] if any(o.startswith("task=") for o in overrides) else ["task=vmas/navigation"]
+    assert check.main([*task, "experiment=ci", *overrides]) == 1
+    problem = capsys.readouterr().err.strip().splitlines()[-1]
+    assert problem.startswith("[check] problem: ") and re.search(message, problem), problem

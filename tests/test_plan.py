@@ -136,6 +136,8 @@ def test_a_checkpoint_of_another_seeds_run_is_not_restored_into_that_runs_folder
     composed = compose_config(ci_overrides(tmp_path, "mates", "vmas/navigation", "seed=1"))
     OmegaConf.save(OmegaConf.masked_copy(composed, [k for k in composed if k != "hydra"]), other / ".hydra" / "config.yaml")
     checkpoint = other / "ippo_navigation_mates__x" / "checkpoints" / "checkpoint_1200.pt"
+    checkpoint.parent.mkdir(parents=True)
+    checkpoint.write_bytes(b"")  # the check reads the record beside it, not the file
     restore = f"experiment.restore_file={checkpoint}"
     with pytest.raises(ValueError, match=r"is a checkpoint of a run composed with another seed \(its record .*seed1/\.hydra/"
                                          r"config.yaml\): BenchMARL would continue that run in its folder"):

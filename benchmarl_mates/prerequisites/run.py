@@ -140,6 +140,22 @@ def find_record(checkpoint: str | Path) -> Optional[Tuple[Path, Dict[str, Any]]]
     return None
 
 
+def check_run_configs(kind: str, select: str, algorithm_config, experiment_config) -> None:
+    """The ``kind`` run's own settings, as it will train with them (the settings' overrides
+    applied): its checkpoint selection, experiment and algorithm numbers, frames. The same
+    checks before a prerequisite is built and in the run's option checks (the plan's)."""
+    check_selection(select, kind)
+    if select != "last" and not experiment_config.evaluation:
+        raise ValueError(
+            f"{kind}.select={select} picks the checkpoint of the {kind} run's best "
+            "evaluation, but experiment.evaluation is off: set experiment.evaluation=true "
+            f"(or +{kind}.experiment.evaluation=true), or {kind}.select=last."
+        )
+    check_experiment(experiment_config, f"{kind}.experiment")
+    check_algorithm(algorithm_config, f"{kind}.algorithm")
+    trained_frames(experiment_config, algorithm_config.on_policy(), f"{kind}.experiment", f"The {kind} run")
+
+
 def checkpoint_bytes(experiment: Experiment) -> int:
     """About what a checkpoint of ``experiment`` will take, from when it is set up: its losses'
     state plus, off-policy with the buffer saved, its replay buffer when full (frames x bytes
@@ -208,19 +224,9 @@ class PrerequisiteRun:
     select: str = "last"
 
     def __post_init__(self):
-        check_selection(self.select, self.kind)
-        if self.select != "last" and not self.experiment_config.evaluation:
-            raise ValueError(
-                f"{self.kind}.select={self.select} picks the checkpoint of the {self.kind} run's best "
-                "evaluation, but experiment.evaluation is off: set experiment.evaluation=true "
-                f"(or +{self.kind}.experiment.evaluation=true), or {self.kind}.select=last."
-            )
+        check_run_configs(self.kind, self.select, self.algorithm_config, self.experiment_config)
         if self.select == "best_headline":
             self.headline()  # a task without a profile has no headline: stops here
-        check_experiment(self.experiment_config, f"{self.kind}.experiment")
-        check_algorithm(self.algorithm_config, f"{self.kind}.algorithm")
-        trained_frames(self.experiment_config, self.algorithm_config.on_policy(), f"{self.kind}.experiment",
-                       f"The {self.kind} run")
 
     def headline(self) -> Headline:
         """The task's headline metric, as ``select=best_headline`` judges evaluations by it."""

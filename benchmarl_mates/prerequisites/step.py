@@ -41,8 +41,12 @@ from benchmarl_mates.digests import file_record
 from benchmarl_mates.prerequisites.demonstrations import Demonstrations
 from benchmarl_mates.prerequisites.room import RunFolderRoom
 from benchmarl_mates.prerequisites.record import checkpoint_record, outside_network_record, write_prerequisites
-from benchmarl_mates.prerequisites.run import algorithm_fields, algorithm_name, PrerequisiteRun, read_record, spec_shapes
-from benchmarl_mates.prerequisites.settings import configured_run, preserved_random_state, resolve_checkpoint, RunSettings
+from benchmarl_mates.prerequisites.run import (
+    algorithm_fields, algorithm_name, check_run_configs, PrerequisiteRun, read_record, spec_shapes,
+)
+from benchmarl_mates.prerequisites.settings import (
+    configured_run, preserved_random_state, resolve_checkpoint, RunSettings, with_overrides,
+)
 from benchmarl_mates.prerequisites.solo import solo_phase
 from benchmarl_mates.tasks.counterpart import check_counterpart
 from benchmarl_mates.tasks.neighbours import (
@@ -54,6 +58,16 @@ from benchmarl_mates.tasks.solo_view import read_solo_view
 
 
 
+def check_restore_file(restore: str) -> Path:
+    """``experiment.restore_file`` as a path, refused where there is no such file."""
+    path = Path(restore).expanduser()
+    if not path.is_file():
+        raise FileNotFoundError(
+            f"experiment.restore_file={restore}: no such file. Point it at a checkpoints/checkpoint_<frames>.pt "
+            "of a run of this algorithm, task and model, or leave it unset to start a new run.")
+    return path
+
+
 def check_restored_run(experiment) -> None:
     """Refuses ``experiment.restore_file`` unless it is a checkpoint of a run of this
     algorithm, task and model, before any prerequisite trains: BenchMARL loads it only at the
@@ -62,11 +76,7 @@ def check_restored_run(experiment) -> None:
     restore = experiment.config.restore_file
     if restore is None:
         return
-    path = Path(restore).expanduser()
-    if not path.is_file():
-        raise FileNotFoundError(
-            f"experiment.restore_file={restore}: no such file. Point it at a checkpoints/checkpoint_<frames>.pt "
-            "of a run of this algorithm, task and model, or leave it unset to start a new run.")
+    path = check_restore_file(restore)
     ours = f"{experiment.algorithm_name}_{experiment.task_name}_{experiment.model_name}"
     folder = path.resolve().parent.parent.name
     theirs = folder.split("__")[0] if "__" in folder else None
@@ -81,12 +91,13 @@ def check_restored_run(experiment) -> None:
             "model it was trained with (model=layers/mlp for Classic MARL), or leave experiment.restore_file unset.")
 
 
-def plain_algorithm_config(experiment, algorithm: str):
-    """This run's BenchMARL algorithm fields as the MATES config of ``algorithm``, the fields
-    that algorithm lacks at its yaml's values and the MATES-only ones at their defaults (e.g.
-    no critic warm-up): what the prerequisite runs train with."""
+def plain_algorithm_config(config, algorithm: str):
+    """This run's BenchMARL algorithm fields (of its algorithm config ``config``) as the MATES
+    config of ``algorithm``, the fields that algorithm lacks at its yaml's values and the
+    MATES-only ones at their defaults (e.g. no critic warm-up): what the prerequisite runs
+    train with."""
     base = algorithm_config_registry[algorithm]
-    fields = algorithm_fields(experiment.algorithm_config)
+    fields = algorithm_fields(config)
     values = {f.name: fields[f.name] if f.name in fields else getattr(base.get_from_yaml(), f.name)
               for f in dataclasses.fields(base)}
     return MATES_CONFIGS[algorithm](**values, solo={})
@@ -149,8 +160,18 @@ class PrerequisiteStep:
                              "from scratch, so MATES-NH (the solo critic with its value head frozen) would be MATES. "
                              "Give the policy's critic (solo.critic=...), or use model=mates.")
         trained_frames(experiment.config, self.config.on_policy())
+        self.check_prerequisite_settings("solo", self.solo, self.description.solo)
         return check_scopes(RunFacts(algorithm_name(self.config), self.description, self.config, experiment,
                                      reads_solo=bool(self.solo_backed()) or self.reads_solo_phase))
+
+    def check_prerequisite_settings(self, kind: str, settings: RunSettings, algorithm: str) -> None:
+        """A prerequisite run's own settings (``<kind>.experiment.*``, ``<kind>.algorithm.*``,
+        ``<kind>.select``) as it would train with them, checked as it checks them
+        (``run.check_run_configs``), without building it."""
+        check_run_configs(kind, settings.select,
+                          with_overrides(plain_algorithm_config(self.config, algorithm), settings.algorithm,
+                                         f"{kind}.algorithm"),
+                          with_overrides(self.experiment.config, settings.experiment, f"{kind}.experiment"))
 
     def prepare_own(self, task: str) -> None:
         """What a baseline needs beyond the solo network (none here)."""
@@ -347,7 +368,7 @@ class PrerequisiteStep:
         return solo_phase(
             task_name=task,
             task_config=experiment.task.config,
-            algorithm_config=plain_algorithm_config(experiment, self.description.solo),
+            algorithm_config=plain_algorithm_config(self.config, self.description.solo),
             actor=actor,
             critic=critic,
             experiment_config=experiment.config,
@@ -395,6 +416,7 @@ class R2bcStep(PrerequisiteStep):
         self.r2bc_settings = settings_from("r2bc", R2bcSettings, self.config.r2bc)  # before any training
         self.expert_settings = settings_from("expert", RunSettings, self.config.expert)
         lines = super().check_settings()
+        self.check_prerequisite_settings("expert", self.expert_settings, algorithm_name(self.config))
         if not self.experiment.config.evaluation_deterministic_actions:
             raise ValueError(
                 "R2BC evaluates the learner alone through deterministic actions: set "
@@ -410,7 +432,7 @@ class R2bcStep(PrerequisiteStep):
             self.expert_settings,
             task_name=task,
             task_config=dict(experiment.task.config),
-            algorithm_config=plain_algorithm_config(experiment, algorithm_name(self.config)),
+            algorithm_config=plain_algorithm_config(self.config, algorithm_name(self.config)),
             actor=network,
             critic=network,
             experiment_config=experiment.config,
