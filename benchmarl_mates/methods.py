@@ -150,6 +150,30 @@ def check_method_algorithm(model: str, algorithm: str) -> None:
     )
 
 
+#: the settings nodes some method reads (``Method.settings``)
+SETTINGS_NODES = ("solo", "expert", "r2bc", "pegmarl")
+
+
+def settings_node_hints(overrides) -> list:
+    """One line per ``<node>.*`` override whose method reads no such node (``model=r2bc
+    solo.policy=...``, ``model=layers/mlp solo.select=...``), which Hydra refuses in its own
+    words ("Missing mandatory value: solo"); printed before Hydra's error."""
+    model = next((o.split("=", 1)[1] for o in overrides if o.startswith("model=")), None)
+    if model is None:
+        return []
+    method = METHODS.get(model)
+    reads = set(method.settings) if method is not None and not model.startswith("layers/") else set()
+    label = method.label if method is not None else ("Classic MARL" if model == CLASSIC_VMAS else f"model={model}")
+    hints = []
+    for override in overrides:
+        node = override.lstrip("~").split(".", 1)[0]  # a +key adds it: the run's plan refuses it, not Hydra
+        if "." in override.split("=", 1)[0] and node in SETTINGS_NODES and node not in reads:
+            where = f"it reads {', '.join(f'{n}.*' for n in sorted(reads))}" if reads else "it reads no settings node"
+            hints.append(f"[benchmarl-mates] {override}: {label} reads no {node}.* setting ({where}; Hydra's error "
+                         f"follows): drop it.")
+    return hints
+
+
 def actor_node(name: str, method: Method) -> dict:
     """The ``model/<name>`` node: the actor's model, its options, its critic and experiment."""
     return {

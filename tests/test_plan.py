@@ -315,3 +315,15 @@ def test_a_solo_record_whose_frames_were_edited_is_refused_not_plotted(tmp_path)
     with pytest.raises(ChangedInputError, match=rf"says its solo run trained {frames * 10} frames, but .*prerequisites.json "
                                                 rf"recorded {frames} when this run was built on it"):
         solo_run_record(folder)
+
+
+def test_a_settings_node_the_method_lacks_is_named_before_hydras_own_error():
+    """``model=r2bc solo.policy=...`` ended in OmegaConf's "Missing mandatory value: solo"."""
+    from benchmarl_mates.methods import settings_node_hints
+
+    assert settings_node_hints(["model=r2bc", "solo.policy=/x/a.pt", "expert.select=best"]) == [
+        "[benchmarl-mates] solo.policy=/x/a.pt: R2BC reads no solo.* setting (it reads expert.*, r2bc.*; Hydra's error "
+        "follows): drop it."]
+    assert settings_node_hints(["model=layers/mlp", "solo.select=best"])[0].startswith(
+        "[benchmarl-mates] solo.select=best: Classic MARL reads no solo.* setting (it reads no settings node")
+    assert settings_node_hints(["model=mates", "solo.select=best", "+expert.select=best"]) == []  # the plan's to refuse

@@ -23,12 +23,17 @@ class MatesSearchPathPlugin(SearchPathPlugin):
         benchmarl_conf = [e.path for e in elements if _is_benchmarl_conf(e.path)]
         if not benchmarl_conf or any(e.provider == PROVIDER for e in elements):
             return
+        import sys
+
         from benchmarl_mates import register
         from benchmarl_mates.conf_dir import CONF_DIR  # the source tree's conf/ or the wheel's
+        from benchmarl_mates.methods import settings_node_hints
         from benchmarl_mates.override_hints import print_home_hints
 
         register()
         print_home_hints()  # before Hydra refuses such an override in its own words
+        for hint in settings_node_hints(sys.argv[1:]):
+            print(hint, file=sys.stderr, flush=True)
         # Ahead of BenchMARL's conf: our primary config.yaml shadows BenchMARL's
         # (same defaults plus the per-actor critic, experiment and variant hooks).
         search_path.prepend(
