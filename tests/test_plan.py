@@ -327,3 +327,14 @@ def test_a_settings_node_the_method_lacks_is_named_before_hydras_own_error():
     assert settings_node_hints(["model=layers/mlp", "solo.select=best"])[0].startswith(
         "[benchmarl-mates] solo.select=best: Classic MARL reads no solo.* setting (it reads no settings node")
     assert settings_node_hints(["model=mates", "solo.select=best", "+expert.select=best"]) == []  # the plan's to refuse
+
+
+@pytest.mark.parametrize("path", ["/tmp/é/solo.pt", "/tmp/a b/solo.pt", "/tmp/it's/solo.pt", "/tmp/a\\b/solo.pt",
+                                  "/tmp/${x}/solo.pt", "/tmp/ends\\"])
+def test_a_recorded_path_goes_back_to_hydra_as_it_was(path):
+    """The evaluator passed recorded paths back unquoted: one with non-ASCII letters trained,
+    then every team-size evaluation failed in Hydra's override parser."""
+    from benchmarl_mates.override_hints import path_override
+
+    config = compose_config(["algorithm=ippo", "model=mates", "task=vmas/navigation", path_override("solo.checkpoint", path)])
+    assert config.solo.checkpoint == path
