@@ -208,9 +208,12 @@ def _verdict(option: str, plan: RunPlan, method) -> tuple:
     if head == "solo":
         return _solo_verdict(rest.split(".")[0], plan, solo)
     if head in ("pegmarl", "expert", "r2bc"):
-        if method is not None and head in method.settings:
-            return f"{method.label}", None
-        return None, f"{head}.* is read by {OPTION_SCOPES[f'{head}.*'].where[4:]} alone"
+        if method is None or head not in method.settings:
+            return None, f"{head}.* is read by {OPTION_SCOPES[f'{head}.*'].where[4:]} alone"
+        if head == "expert":  # R2BC's expert: a checkpoint given, or its run
+            expert = dict(_plain(OmegaConf.create(dict(getattr(plan.algorithm_config, "expert", None) or {}))))
+            return _prerequisite_verdict("expert", rest.split(".")[0], expert, needed=True, why="")
+        return f"{method.label}", None
     return "the algorithm" if head == "algorithm" else "the run", None
 
 
@@ -236,7 +239,8 @@ def _solo_backed(plan: RunPlan) -> List[SoloBackedConfig]:
 def _solo_verdict(entry: str, plan: RunPlan, solo: Dict[str, Any]) -> tuple:
     """Who reads ``solo.<entry>``: the actor and critic that take trained solo weights (an
     outside file's, a checkpoint's, or the solo phase's), the solo phase, or PegMARL's
-    demonstrations; a method with no trained weights of its own never takes an outside file's."""
+    demonstrations (rolled out from the solo policy, cached in the solo cache); a method with
+    no trained weights of its own never takes an outside file's."""
     actor = plan.built.model_config
     trained = [c for c in _solo_backed(plan) if not c.random_backbone]
     takes_outside = isinstance(actor, SoloBackedConfig) and not actor.random_backbone and not _is(plan, (PegMarl, R2bc))
@@ -250,18 +254,27 @@ def _solo_verdict(entry: str, plan: RunPlan, solo: Dict[str, Any]) -> tuple:
         return f"{plan.label}'s frozen {'policy' if entry == 'policy' else 'critic'}", None
     if solo.get("policy"):
         return None, f"solo.policy={solo['policy']} gives the solo networks, so no solo checkpoint or phase is read"
-    demonstrations = _is(plan, PegMarl)
-    loading = [c for c in trained if c.needs_solo_checkpoint()]
+    if _is(plan, PegMarl):  # its demonstrations: the solo policy's, rolled out and cached in the solo cache
+        if entry in ("cache_dir", "experiment", "algorithm", "checkpoint") or not solo.get("checkpoint"):
+            return "PegMARL's demonstrations and their solo policy", None
+        return _prerequisite_verdict("solo", entry, solo, needed=True, why="")
+    unset = [c for c in trained if c.needs_solo_checkpoint() and c.checkpoint is None]
+    why = ("every model that loads solo weights was given its checkpoint"
+           if any(c.needs_solo_checkpoint() for c in trained) else f"{plan.label} loads no solo weights")
+    return _prerequisite_verdict("solo", entry, solo, needed=bool(unset), why=why)
+
+
+def _prerequisite_verdict(kind: str, entry: str, settings: Dict[str, Any], needed: bool, why: str) -> tuple:
+    """Who reads ``<kind>.<entry>`` of a prerequisite the run ``needed`` (``why`` not):
+    ``checkpoint`` is the prerequisite; the others (``SOLO_PHASE``) are read by its run
+    alone, which does not run beside a given checkpoint."""
+    run = "solo phase" if kind == "solo" else f"{kind} run"
+    if not needed:
+        return None, f"no {run} or {kind} checkpoint is read: {why}"
     if entry == "checkpoint":
-        if loading or demonstrations:
-            return "the solo networks" if loading else "PegMARL's demonstrations", None
-        return None, f"{plan.label} loads no solo weights"
+        return f"the {kind} networks", None
     if entry in SOLO_PHASE:
-        if solo.get("checkpoint"):
-            return None, f"solo.checkpoint={solo['checkpoint']} is the solo policy, so no solo phase runs"
-        if demonstrations or any(c.checkpoint is None for c in loading):
-            return "the solo phase", None
-        why = "every model that loads solo weights was given its checkpoint" if loading else \
-            f"{plan.label} loads no solo weights"
-        return None, f"no solo phase runs: {why}"
+        if settings.get("checkpoint"):
+            return None, f"{kind}.checkpoint={settings['checkpoint']} is the {kind} policy, so no {run} trains"
+        return f"the {run}", None
     return "the run", None

@@ -1367,8 +1367,9 @@ def test_the_evaluator_takes_an_outside_policy_by_its_recorded_content(tmp_path,
 def test_a_solo_setting_for_a_method_without_a_solo_network_is_refused_by_a_run(tmp_path, untouched):
     """A run given solo.* that nothing of it reads is refused before training (a sweep that
     sets it for every method is said so instead: tests/test_plan.py)."""
-    with pytest.raises(ValueError, match=r"^solo.select=best: nothing in this run reads it \(no solo phase runs: "
-                                         r"Adapter-only loads no solo weights\), so it would change nothing. Drop it.$"):
+    with pytest.raises(ValueError, match=r"^solo.select=best: nothing in this run reads it \(no solo phase or solo "
+                                         r"checkpoint is read: Adapter-only loads no solo weights\), so it would change "
+                                         r"nothing. Drop it.$"):
         experiment_from_overrides(ci_overrides(tmp_path, "adapter_only", "vmas/navigation", "solo.select=best"))
 
 

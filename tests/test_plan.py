@@ -37,14 +37,21 @@ REFUSED = {
     # solo-phase settings where no solo phase runs
     "a_selection_beside_a_checkpoint": (["model=mates", "solo.checkpoint=/x/c.pt", "solo.select=best"],
                                         "solo.select=best: nothing in this run reads it (solo.checkpoint=/x/c.pt is "
-                                        "the solo policy, so no solo phase runs)"),
+                                        "the solo policy, so no solo phase trains)"),
     "a_retrain_for_a_method_without_solo_weights": (["model=adapter_only", "solo.retrain=true"],
                                                     "solo.retrain=true: nothing in this run reads it (no solo phase "
-                                                    "runs: Adapter-only loads no solo weights)"),
+                                                    "or solo checkpoint is read: Adapter-only loads no solo weights)"),
     "a_retrain_where_every_model_has_its_checkpoint": (
         ["model=mates", "model.checkpoint=/x/a.pt", "critic_model.checkpoint=/x/c.pt", "solo.retrain=true"],
-        "solo.retrain=true: nothing in this run reads it (no solo phase runs: every model that loads solo weights "
-        "was given its checkpoint)"),
+        "solo.retrain=true: nothing in this run reads it (no solo phase or solo checkpoint is read: every model that "
+        "loads solo weights was given its checkpoint)"),
+    "a_solo_checkpoint_where_every_model_has_its_own": (
+        ["model=mates", "model.checkpoint=/x/a.pt", "critic_model.checkpoint=/x/c.pt", "solo.checkpoint=/x/b.pt"],
+        "solo.checkpoint=/x/b.pt: nothing in this run reads it (no solo phase or solo checkpoint is read"),
+    "an_expert_selection_beside_its_checkpoint": (
+        ["model=r2bc", "expert.checkpoint=/x/e.pt", "expert.select=best"],
+        "expert.select=best: nothing in this run reads it (expert.checkpoint=/x/e.pt is the expert policy, so no "
+        "expert run trains)"),
 }
 
 
@@ -338,3 +345,17 @@ def test_a_recorded_path_goes_back_to_hydra_as_it_was(path):
 
     config = compose_config(["algorithm=ippo", "model=mates", "task=vmas/navigation", path_override("solo.checkpoint", path)])
     assert config.solo.checkpoint == path
+
+
+def test_two_runs_that_read_the_same_are_refused_not_pooled(tmp_path):
+    """A sweep that gives the Random policy a solo budget it does not read makes a second
+    Random policy run of seed 0: the figures pooled both, counting its episodes twice."""
+    runs = _copy_runs(tmp_path, "algorithm=isac,model=random,seed=0,*/*")
+    (original,) = [p.parent.parent for p in runs.rglob(".hydra/overrides.yaml")]
+    twin = original.parent / (original.name + "_with_budget")
+    shutil.copytree(original, twin)
+    given = twin / ".hydra" / "overrides.yaml"
+    given.write_text(given.read_text() + "- solo.experiment.max_n_frames=2400\n")
+    with pytest.raises(ValueError, match=r"2 runs of Random policy, seed 0, in ISAC vmas/discovery_lidar, 600,000 frames "
+                                         r"read the same settings and differ only in settings none of them reads"):
+        finished_runs(runs, "fig4")

@@ -175,7 +175,23 @@ def finished_runs(runs: Path, figure: str) -> List[Run]:
         if run.base_method in FIGURE_METHODS[figure]:
             found.append(run)
     name_differing_settings(found)
+    refuse_twins(found)
     return found
+
+
+def refuse_twins(runs: List[Run]) -> None:
+    """Refuses two runs of one method and seed in one cell: they read the same settings (they
+    differ only in what neither reads, e.g. a sweep's solo budget given to the Random policy),
+    so pooling both would count one run's episodes twice and narrow its interval."""
+    by_place: Dict[Tuple[str, str, int], List[Run]] = defaultdict(list)
+    for run in runs:
+        by_place[(run.cell, run.method, run.seed)].append(run)
+    for (cell, method, seed), twins in sorted(by_place.items()):
+        if len(twins) > 1:
+            folders = ", ".join(str(r.folder) for r in twins)
+            raise ValueError(f"{len(twins)} runs of {method}, seed {seed}, in {cell} read the same settings and differ "
+                             f"only in settings none of them reads ({folders}): pooled, one run's episodes would count "
+                             "twice. Keep one of them in the runs folder (or aggregate them apart).")
 
 
 def name_differing_settings(runs: List[Run]) -> None:
@@ -530,7 +546,10 @@ def main() -> None:
     parser.add_argument("runs", type=Path)
     parser.add_argument("out", type=Path)
     args = parser.parse_args()
-    table = aggregate(args.figure, args.runs, args.out)
+    try:
+        table = aggregate(args.figure, args.runs, args.out)
+    except (ValueError, FileNotFoundError) as error:  # the package's refusals: one line
+        raise SystemExit(f"error: {error}") from None
     print(table.read_text())
     print(f"written to {args.out}")
 
