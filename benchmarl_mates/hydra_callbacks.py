@@ -34,7 +34,6 @@ def check_job_task(config: DictConfig) -> RunPlan:
         check_algorithm_task(choices.algorithm, choices.task)
     check_task_config(choices.task, OmegaConf.to_container(config.task, resolve=True))
     check_save_folder(config.experiment.get("save_folder"))
-    check_restored_config(config)
     check_runs_here(config.experiment)
     for node in ("model", "critic_model"):
         if node in config:
@@ -42,6 +41,7 @@ def check_job_task(config: DictConfig) -> RunPlan:
     if "seed" in config:  # BenchMARL seeds numpy and torch with it first thing in Experiment
         check_option("seed", config.seed, "seed")
     plan = plan_of(config)
+    check_restored_config(config, plan)
     if "reproduce" not in config:
         plan.refuse_unread()
         return plan
@@ -71,11 +71,14 @@ def check_runs_here(experiment: DictConfig) -> None:
 RESTORED_NODES = ("seed", "task", "algorithm", "model", "critic_model")
 
 
-def check_restored_config(config: DictConfig) -> None:
+def check_restored_config(config: DictConfig, plan: RunPlan) -> None:
     """Refuses ``experiment.restore_file`` of a run composed with another seed, task,
     algorithm or model settings than this one (its ``.hydra/config.yaml``, up to 3 folders
     above its experiment folder), before BenchMARL rewrites that folder's ``config.pkl`` and
-    continues there: it would write this run's records into the other run's folder."""
+    continues there: it would write this run's records into the other run's folder. Where the
+    run builds on a prerequisite run (the plan's ``prerequisite_runs``), whose cache key holds
+    the experiment's settings, those must be the restored run's too (another
+    ``experiment.max_n_frames`` is another solo phase than the one its weights came from)."""
     restore = config.experiment.get("restore_file")
     if not restore:
         return
@@ -88,18 +91,31 @@ def check_restored_config(config: DictConfig) -> None:
 
     def plain(node, key):
         value = node.get(key, 0 if key == "seed" else None)
-        return OmegaConf.to_container(value, resolve=True) if isinstance(value, DictConfig) else value
+        value = OmegaConf.to_container(value, resolve=True) if isinstance(value, DictConfig) else value
+        if key == "algorithm" and isinstance(value, dict):  # what its prerequisites are: compared by their records
+            value = {k: v for k, v in value.items() if k not in ("solo", "expert")}
+        return value
 
+    nodes = (*RESTORED_NODES, "experiment") if plan.prerequisite_runs else RESTORED_NODES
     try:
-        differ = [k for k in RESTORED_NODES if plain(theirs, k) != plain(ours, k)]
+        differ = [k for k in nodes if k != "experiment" and plain(theirs, k) != plain(ours, k)]
+        if "experiment" in nodes:
+            mine, recorded = plain(ours, "experiment"), plain(theirs, "experiment")
+            differ += [f"experiment.{k}" for k in sorted(set(mine) | set(recorded))
+                       if k != "restore_file" and mine.get(k) != recorded.get(k)]
     except Exception as error:  # an interpolation of the record that does not resolve alone
         raise ValueError(f"experiment.restore_file={restore}: its run's record {record} cannot be read ({error}); "
                          "restore it, or leave experiment.restore_file unset.") from None
     if differ:
+        pin = ""
+        if any(k.startswith("experiment.") for k in differ):
+            kinds = " and ".join(f"{k}.checkpoint=" for k in plan.prerequisite_runs)
+            pin = (f" (the {' and '.join(plan.prerequisite_runs)} run's cache key holds the experiment's settings: to "
+                   f"continue with other ones, give the checkpoint it recorded, {kinds}<its prerequisites.json's path>)")
         raise ValueError(
             f"experiment.restore_file={restore} is a checkpoint of a run composed with another "
             f"{', '.join(differ)} (its record {record}): BenchMARL would continue that run in its folder {folder} with "
-            "this run's settings and records. Restore it with the settings it was trained with, or leave "
+            f"this run's settings and records. Restore it with the settings it was trained with{pin}, or leave "
             "experiment.restore_file unset.")
 
 

@@ -72,6 +72,9 @@ class RunPlan:
     notes: List[str] = field(default_factory=list)
     #: whether this package's option checks ran (they do for this package's algorithms)
     checked: bool = False
+    #: the prerequisite runs it trains or reuses from the cache (``solo``, ``expert``), whose
+    #: cache keys hold the run's experiment settings
+    prerequisite_runs: tuple = ()
 
     def reads(self, option: str) -> bool:
         return self.verdicts.get(option, (None, None))[0] is not None
@@ -169,6 +172,9 @@ def plan_of(config: DictConfig, choices: Optional[Mapping[str, str]] = None,
     method = METHODS.get(model)
     label = method.label if method else ("Classic MARL" if model == CLASSIC_VMAS else model)
     plan = RunPlan(model, label, algorithm, task, built, algorithm_config, checked=step is not None and check)
+    plan = dataclasses.replace(plan, prerequisite_runs=tuple(
+        kind for kind, entry in (("solo", "select"), ("expert", "select"))
+        if (_solo_verdict if kind == "solo" else _expert_verdict)(entry, plan, _node(plan, kind)) == (f"the {_run_noun(kind)}", None)))
     written = dict(zip(given_options(overrides or []), (o.partition("=")[2] for o in overrides or [])))
     for option in written:
         # a group's choice (algorithm=ippo) as written; an option at the value the run composed
@@ -190,7 +196,7 @@ def _verdict(option: str, plan: RunPlan, method) -> tuple:
     scope = OPTION_SCOPES.get(option)
     if scope is not None and facts is not None and not scope.applies(facts):
         return None, f"it means something only {scope.where}"
-    solo = dict(_plain(OmegaConf.create(dict(getattr(plan.algorithm_config, "solo", None) or {}))))
+    solo = _node(plan, "solo")
     if head == "critic_model":
         if description is not None and description.critic == NO_CRITIC:
             return None, f"under {plan.algorithm} the policy is the Q-network and no critic is built"
@@ -211,8 +217,7 @@ def _verdict(option: str, plan: RunPlan, method) -> tuple:
         if method is None or head not in method.settings:
             return None, f"{head}.* is read by {OPTION_SCOPES[f'{head}.*'].where[4:]} alone"
         if head == "expert":  # R2BC's expert: a checkpoint given, or its run
-            expert = dict(_plain(OmegaConf.create(dict(getattr(plan.algorithm_config, "expert", None) or {}))))
-            return _prerequisite_verdict("expert", rest.split(".")[0], expert, needed=True, why="")
+            return _expert_verdict(rest.split(".")[0], plan, _node(plan, "expert"))
         return f"{method.label}", None
     return "the algorithm" if head == "algorithm" else "the run", None
 
@@ -255,8 +260,8 @@ def _solo_verdict(entry: str, plan: RunPlan, solo: Dict[str, Any]) -> tuple:
     if solo.get("policy"):
         return None, f"solo.policy={solo['policy']} gives the solo networks, so no solo checkpoint or phase is read"
     if _is(plan, PegMarl):  # its demonstrations: the solo policy's, rolled out and cached in the solo cache
-        if entry in ("cache_dir", "experiment", "algorithm", "checkpoint") or not solo.get("checkpoint"):
-            return "PegMARL's demonstrations and their solo policy", None
+        if solo.get("checkpoint") and entry in ("cache_dir", "experiment", "algorithm"):
+            return "PegMARL's demonstrations (their rollout, their cache)", None
         return _prerequisite_verdict("solo", entry, solo, needed=True, why="")
     unset = [c for c in trained if c.needs_solo_checkpoint() and c.checkpoint is None]
     why = ("every model that loads solo weights was given its checkpoint"
@@ -264,11 +269,27 @@ def _solo_verdict(entry: str, plan: RunPlan, solo: Dict[str, Any]) -> tuple:
     return _prerequisite_verdict("solo", entry, solo, needed=bool(unset), why=why)
 
 
+def _node(plan: RunPlan, name: str) -> Dict[str, Any]:
+    """The algorithm config's settings node ``name`` (``solo``, ``expert``) as plain data."""
+    return dict(_plain(OmegaConf.create(dict(getattr(plan.algorithm_config, name, None) or {}))))
+
+
+def _expert_verdict(entry: str, plan: RunPlan, expert: Dict[str, Any]) -> tuple:
+    """Who reads ``expert.<entry>``: R2BC's expert checkpoint, or its run."""
+    if not _is(plan, R2bc):
+        return None, "expert.* is read by R2BC alone"
+    return _prerequisite_verdict("expert", entry, expert, needed=True, why="")
+
+
+def _run_noun(kind: str) -> str:
+    return "solo phase" if kind == "solo" else f"{kind} run"
+
+
 def _prerequisite_verdict(kind: str, entry: str, settings: Dict[str, Any], needed: bool, why: str) -> tuple:
     """Who reads ``<kind>.<entry>`` of a prerequisite the run ``needed`` (``why`` not):
     ``checkpoint`` is the prerequisite; the others (``SOLO_PHASE``) are read by its run
     alone, which does not run beside a given checkpoint."""
-    run = "solo phase" if kind == "solo" else f"{kind} run"
+    run = _run_noun(kind)
     if not needed:
         return None, f"no {run} or {kind} checkpoint is read: {why}"
     if entry == "checkpoint":

@@ -153,6 +153,33 @@ def test_a_checkpoint_of_another_seeds_run_is_not_restored_into_that_runs_folder
         check_job_task(compose_config(ci_overrides(tmp_path, "mates", "vmas/navigation", "seed=1", "task.n_agents=4",
                                                    "model.lr=1e-3", restore)))
     check_job_task(compose_config(ci_overrides(tmp_path, "mates", "vmas/navigation", "seed=1", restore)))  # its own: fine
+    # more frames is another solo phase than the one the weights came from, unless the solo checkpoint is pinned
+    with pytest.raises(ValueError, match=r"another experiment.max_n_frames .* give the checkpoint it recorded, "
+                                         r"solo.checkpoint=<its prerequisites.json's path>"):
+        check_job_task(compose_config(ci_overrides(tmp_path, "mates", "vmas/navigation", "seed=1",
+                                                   "experiment.max_n_frames=2400", restore)))
+    check_job_task(compose_config(ci_overrides(tmp_path, "mates", "vmas/navigation", "seed=1", "experiment.max_n_frames=2400",
+                                               f"solo.checkpoint={checkpoint}", restore)))
+
+
+def test_a_restored_runs_records_are_never_replaced_by_other_inputs(tmp_path):
+    """The backstop where the run continues: its prerequisites.json names what its weights came
+    from, and a restore that builds on another file is refused, not recorded over it."""
+    import json
+    from types import SimpleNamespace
+
+    from benchmarl_mates.digests import ChangedInputError
+    from benchmarl_mates.prerequisites.step import PrerequisiteStep
+
+    (tmp_path / "prerequisites.json").write_text(json.dumps({"solo": {"path": "/a/solo.pt", "sha256": "a" * 64}}))
+    step = PrerequisiteStep.__new__(PrerequisiteStep)
+    step.records = {}
+    step.experiment = SimpleNamespace(config=SimpleNamespace(restore_file="/a/run/checkpoints/c.pt"), folder_name=tmp_path)
+    step.write_record("solo", {"path": "/a/solo.pt", "sha256": "a" * 64})  # the same: fine
+    step.records = {}
+    with pytest.raises(ChangedInputError, match=r"the run was built on solo /a/solo.pt \(.*prerequisites.json\), this one "
+                                                r"would build on /b/solo.pt"):
+        step.write_record("solo", {"path": "/b/solo.pt", "sha256": "b" * 64})
 
 
 def test_a_checkpoint_given_on_the_model_is_recorded_by_its_content(tmp_path):

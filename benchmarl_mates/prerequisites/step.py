@@ -37,10 +37,12 @@ from benchmarl_mates.models.external_network import EXTERNAL
 from benchmarl_mates.models.mates import MatesFields
 from benchmarl_mates.models.roles import SoloBackedConfig
 from benchmarl_mates.option_checks import check_algorithm, check_experiment, check_option, settings_from, trained_frames
-from benchmarl_mates.digests import file_record
+from benchmarl_mates.digests import ChangedInputError, file_record
 from benchmarl_mates.prerequisites.demonstrations import Demonstrations
 from benchmarl_mates.prerequisites.room import RunFolderRoom
-from benchmarl_mates.prerequisites.record import checkpoint_record, outside_network_record, write_prerequisites
+from benchmarl_mates.prerequisites.record import (
+    checkpoint_record, outside_network_record, PREREQUISITES_FILE, read_prerequisites, write_prerequisites,
+)
 from benchmarl_mates.prerequisites.run import (
     algorithm_fields, algorithm_name, check_run_configs, PrerequisiteRun, read_record, spec_shapes,
 )
@@ -317,7 +319,19 @@ class PrerequisiteStep:
         self.write_record(kind, record)
 
     def write_record(self, name: str, record: Dict) -> None:
-        """Adds ``record`` to ``<experiment folder>/prerequisites.json`` (all so far, atomically)."""
+        """Adds ``record`` to ``<experiment folder>/prerequisites.json`` (all so far, atomically).
+        A restored run continues in its own folder: there a record is never replaced by one of
+        other content (the run would say it built on what its weights never came from)."""
+        restoring = self.experiment.config.restore_file is not None
+        if restoring and name not in self.records:
+            recorded = read_prerequisites(self.experiment.folder_name).get(name)
+            if recorded is not None and recorded.get("sha256") != record.get("sha256"):
+                where = Path(self.experiment.folder_name) / PREREQUISITES_FILE
+                raise ChangedInputError(
+                    f"experiment.restore_file={self.experiment.config.restore_file}: the run was built on {name} "
+                    f"{recorded.get('path') or recorded.get('source')} ({where}), this one would build on "
+                    f"{record.get('path') or record.get('source')}: give the recorded one ({name}.checkpoint=... for a "
+                    "prerequisite) or restore with the settings the run was trained with.")
         self.records[name] = record
         write_prerequisites(self.experiment.folder_name, self.records)
 
