@@ -224,6 +224,24 @@ def rebuilt_run(overrides: List[str], config_name: str, checkpoint: Path) -> Exp
     return experiment
 
 
+class UntrainedPolicyError(ValueError):
+    """``--overrides`` names a method that trains: its policy, built afresh, is untrained."""
+
+
+def check_nothing_to_train(experiment: Experiment, run: str) -> None:
+    """Refuses to evaluate, from its overrides alone, a method whose policy would train (its
+    optimizers hold tensors, as the reproduce job tells a method that trains): built afresh it
+    is an untrained adapter or network, not the method."""
+    trained = sum(p.numel() for group in experiment.group_map for optimizer in experiment.optimizers[group].values()
+                  for g in optimizer.param_groups for p in g["params"])
+    if trained:
+        experiment.close()
+        raise UntrainedPolicyError(
+            f"--overrides {run}: this method trains ({trained:,} trainable parameters), so built from its overrides "
+            "it is untrained. Train it (python -m benchmarl.run ...) and evaluate its run folder; --overrides is for "
+            "a method with nothing to train (model=solo, model=random).")
+
+
 def load_policy(experiment: Experiment, checkpoint: Path) -> None:
     """Loads every group's loss state dict of ``checkpoint`` into ``experiment``; where the
     team size changed what a centralised critic or a mixer reads (MAPPO, MASAC, MADDPG,
@@ -292,6 +310,7 @@ def evaluate_team_sizes(
             with training_forbidden(f"the evaluator trains nothing: make it first with `python -m benchmarl.run {run}` "
                                     "(its solo phase is then cached), or give its checkpoint (solo.checkpoint=...)"):
                 experiment = experiment_from_overrides(sized, config_name)
+            check_nothing_to_train(experiment, run)
         table = held_out_metrics(experiment, episodes=episodes, seed=seed)
         results[size] = {}
         for name, values in table.items():
@@ -386,8 +405,10 @@ def main(argv: Optional[Sequence[str]] = None) -> None:
     try:
         results = evaluate_team_sizes(overrides, checkpoint, sizes, args.episodes, args.seed, args.device,
                                       config_name, finished=write)
-    except (PlacementError, ChangedInputError, CheckpointError, TrainingForbidden) as error:
-        parser.error(str(error))
+    # the package's refusals (a bad option of --overrides among them) and Hydra's: one line
+    except (PlacementError, ChangedInputError, CheckpointError, TrainingForbidden, ValueError, OSError,
+            ConfigCompositionException) as error:
+        parser.error(str(error).splitlines()[0])
     headline = results["headline"]
     for size, row in results["metrics"].items():
         stats = row[headline]

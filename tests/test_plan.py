@@ -386,3 +386,19 @@ def test_two_runs_that_read_the_same_are_refused_not_pooled(tmp_path):
     with pytest.raises(ValueError, match=r"2 runs of Random policy, seed 0, in ISAC vmas/discovery_lidar, 600,000 frames "
                                          r"read the same settings and differ only in settings none of them reads"):
         finished_runs(runs, "fig4")
+
+
+def test_the_evaluator_refuses_to_evaluate_an_untrained_method_from_its_overrides(tmp_path, capsys):
+    """``--overrides model=mates`` evaluated an untrained adapter as MATES (rc 0; Adapter-only,
+    which needs no solo phase, here); a bad option there ended in a traceback."""
+    with pytest.raises(SystemExit):
+        evaluate.main(["--overrides", "algorithm=ippo", "model=adapter_only", "task=vmas/navigation", "experiment=ci",
+                       "--n-agents", "2", "--episodes", "1", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert "this method trains (" in err and "so built from its overrides it is untrained" in err
+    assert not (tmp_path / "team_sizes.json").exists()
+    with pytest.raises(SystemExit):
+        evaluate.main(["--overrides", "algorithm=ippo", "model=random", "task=vmas/navigation", "experiment=ci",
+                       "solo.select=bestt", "--n-agents", "2", "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert "solo.select must be one of" in err.strip().splitlines()[-1] and "Traceback" not in err
