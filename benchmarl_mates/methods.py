@@ -166,8 +166,11 @@ def settings_node_hints(overrides) -> list:
     label = method.label if method is not None else ("Classic MARL" if model == CLASSIC_VMAS else f"model={model}")
     hints = []
     for override in overrides:
-        node = override.lstrip("~").split(".", 1)[0]  # a +key adds it: the run's plan refuses it, not Hydra
-        if "." in override.split("=", 1)[0] and node in SETTINGS_NODES and node not in reads:
+        node = override.lstrip("+~").split(".", 1)[0]
+        # +<node>.key adds the node, and the run's plan refuses it; but solo is the run schema's, unset (MISSING)
+        # where the method has none, and Hydra fails on it either way
+        added = override.startswith("+") and node != "solo"
+        if "." in override.split("=", 1)[0] and node in SETTINGS_NODES and node not in reads and not added:
             where = f"it reads {', '.join(f'{n}.*' for n in sorted(reads))}" if reads else "it reads no settings node"
             hints.append(f"[benchmarl-mates] {override}: {label} reads no {node}.* setting ({where}; Hydra's error "
                          f"follows): drop it.")

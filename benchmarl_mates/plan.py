@@ -13,15 +13,17 @@ so and the aggregate leaves it out of the method's name.
 """
 from __future__ import annotations
 
-import inspect
 import dataclasses
+import inspect
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Dict, List, Mapping, Optional, Sequence
 
 from omegaconf import DictConfig, OmegaConf
 
+from benchmarl.models import model_config_registry
 from benchmarl.hydra_config import (
     load_algorithm_config_from_hydra, load_experiment_config_from_hydra, load_model_config_from_hydra,
 )
@@ -163,8 +165,8 @@ def plan_of(config: DictConfig, choices: Optional[Mapping[str, str]] = None,
         overrides = list(config.hydra.overrides.task)
     model, algorithm, task = choices["model"], choices["algorithm"], choices["task"]
     algorithm_config = load_algorithm_config_from_hydra(config.algorithm)
-    built = BuiltConfigs(load_experiment_config_from_hydra(config.experiment),
-                         load_model_config_from_hydra(config.model), load_model_config_from_hydra(config.critic_model))
+    built = BuiltConfigs(load_experiment_config_from_hydra(config.experiment), _model_config(config, "model"),
+                         _model_config(config, "critic_model", algorithm))
     notes = []
     step = step_class(algorithm_config)
     if step is not None and check:  # this package's algorithm: the run's own option checks, on new configs
@@ -182,6 +184,27 @@ def plan_of(config: DictConfig, choices: Optional[Mapping[str, str]] = None,
         plan.verdicts[option] = _verdict(option, plan, method)
     plan.notes.extend(notes)
     return plan
+
+
+def _model_config(config: DictConfig, node: str, algorithm: Optional[str] = None):
+    """BenchMARL's model config of ``config[node]``; a key it does not have (``+model.foo=1``,
+    a TypeError in the dataclass's words, deep in BenchMARL) refused in one line (one for a
+    critic that ``algorithm`` never builds)."""
+    try:
+        return load_model_config_from_hydra(config[node])
+    except TypeError as error:
+        unknown = re.search(r"unexpected keyword argument '(\w+)'", str(error))
+        if unknown is None:
+            raise
+        description = DESCRIPTIONS.get(algorithm)
+        if description is not None and description.critic == NO_CRITIC:
+            raise ValueError(f"{node}.{unknown[1]}: under {algorithm} the policy is the Q-network and no critic is "
+                             f"built, so nothing reads {node}.*. Drop it.") from None
+        name = config[node].get("name")
+        fields = [f.name for f in dataclasses.fields(model_config_registry[name])] if name in model_config_registry else []
+        raise ValueError(f"{node}.{unknown[1]}: the {node} ({name}) has no such option"
+                         f"{': its options are ' + ', '.join(fields) if fields else ''}. Drop it or fix its "
+                         "spelling.") from None
 
 
 def _verdict(option: str, plan: RunPlan, method) -> tuple:

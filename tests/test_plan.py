@@ -25,6 +25,9 @@ REFUSED = {
                                      "algorithm.critic_warmup_frames=1000000 holds the actor"),
     "a_misspelt_pegmarl_option": (["model=pegmarl", "+pegmarl.etaa=1"], "pegmarl has no option etaa"),
     "a_misspelt_selection": (["model=mates", "solo.select=bestt"], "solo.select must be one of"),
+    # a key the model config has not: a TypeError deep in BenchMARL
+    "a_model_option_that_does_not_exist": (["model=mates", "+model.foo=1"],
+                                           "model.foo: the model (mates) has no such option: its options are backbone"),
     # refused before BenchMARL builds its evaluation environments (it died in VMAS's words)
     "no_evaluation_episodes": (["model=mates", "experiment.evaluation_episodes=0"],
                                "experiment.evaluation_episodes=0: must be a whole number >= 1"),
@@ -361,6 +364,7 @@ def test_a_settings_node_the_method_lacks_is_named_before_hydras_own_error():
     assert settings_node_hints(["model=layers/mlp", "solo.select=best"])[0].startswith(
         "[benchmarl-mates] solo.select=best: Classic MARL reads no solo.* setting (it reads no settings node")
     assert settings_node_hints(["model=mates", "solo.select=best", "+expert.select=best"]) == []  # the plan's to refuse
+    assert len(settings_node_hints(["model=r2bc", "+solo.policy=/x/a.pt"])) == 1  # Hydra fails on the unset solo
 
 
 @pytest.mark.parametrize("path", ["/tmp/é/solo.pt", "/tmp/a b/solo.pt", "/tmp/it's/solo.pt", "/tmp/a\\b/solo.pt",
