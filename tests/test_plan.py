@@ -406,3 +406,21 @@ def test_the_evaluator_refuses_to_evaluate_an_untrained_method_from_its_override
                        "solo.select=bestt", "--n-agents", "2", "--out", str(tmp_path)])
     err = capsys.readouterr().err
     assert "solo.select must be one of" in err.strip().splitlines()[-1] and "Traceback" not in err
+
+
+def test_a_run_saved_outside_its_hydra_folder_can_be_evaluated(tmp_path):
+    """``experiment.save_folder=<elsewhere>``: the evaluator found no .hydra above the run and
+    said it was not started through Hydra. The run's folder now holds a copy of it."""
+    import subprocess
+    import sys
+
+    from benchmarl_mates.evaluate import latest_checkpoint, run_overrides
+
+    (tmp_path / "out").mkdir()
+    subprocess.run([sys.executable, "-m", "benchmarl.run", "algorithm=ippo", "model=mates", "task=vmas/navigation",
+                    "experiment=ci", f"experiment.save_folder={tmp_path / 'out'}", f"hydra.run.dir={tmp_path / 'job'}"],
+                   cwd=tmp_path, check=True, capture_output=True, timeout=900)
+    (folder,) = (tmp_path / "out").iterdir()
+    assert (folder / ".hydra" / "overrides.yaml").is_file() and (folder / "plan.json").is_file()
+    overrides, config_name = run_overrides(latest_checkpoint(folder).parent.parent)
+    assert config_name == "config" and "model=mates" in overrides

@@ -26,7 +26,7 @@ from benchmarl.experiment import Experiment
 from benchmarl_mates.atomic_write import save_atomically
 from benchmarl_mates.digests import file_sha256
 from benchmarl_mates.models.solo_network import FrozenBackboneConfig
-from benchmarl_mates.prerequisites.run import PrerequisiteRun
+from benchmarl_mates.prerequisites.run import building_prerequisite, PrerequisiteRun
 from benchmarl_mates.prerequisites.settings import preserved_random_state
 
 KEYS = ("observation", "action", "next_observation")
@@ -85,7 +85,7 @@ class Demonstrations:
     def _roll_out(self) -> Dict[str, torch.Tensor]:
         solo = self.solo
         task = task_config_registry[solo.task_name].get_task(solo.task_config)
-        with tempfile.TemporaryDirectory() as folder:
+        with tempfile.TemporaryDirectory() as folder, building_prerequisite("demonstrations"):
             expert = Experiment(
                 task=task,
                 algorithm_config=solo.algorithm_config,

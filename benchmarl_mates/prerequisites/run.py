@@ -169,6 +169,25 @@ def checkpoint_bytes(experiment: Experiment) -> int:
     return int(needed * 1.1) + (1 << 20)
 
 
+#: the prerequisite runs whose own experiment is being built now (innermost last)
+_BUILDING: List[str] = []
+
+
+@contextmanager
+def building_prerequisite(kind: str) -> Iterator[None]:
+    """Within it, an experiment built is a prerequisite's own (the solo phase's, the
+    demonstrations' expert), not the job's run: its step copies none of the job's records."""
+    _BUILDING.append(kind)
+    try:
+        yield
+    finally:
+        _BUILDING.pop()
+
+
+def building_a_prerequisite() -> bool:
+    return bool(_BUILDING)
+
+
 class TrainingForbidden(RuntimeError):
     """A prerequisite run would train where nothing may (the evaluator, the inspection)."""
 
@@ -337,22 +356,23 @@ class PrerequisiteRun:
     def _trained_experiment(self, scratch: Path, selection: Optional[BestEvaluationCheckpoint]) -> Experiment:
         """The run's BenchMARL experiment, saved under ``scratch``, after training (once the
         disk has room for its checkpoint)."""
-        experiment = Experiment(
-            task=task_config_registry[self.task_name].get_task(self.task_config),
-            algorithm_config=self.algorithm_config,
-            model_config=model_config_from_dict(self.actor),
-            critic_model_config=model_config_from_dict(self.critic),
-            seed=self.seed,
-            config=dataclasses.replace(
-                self.experiment_config,
-                save_folder=str(scratch),
-                checkpoint_at_end=selection is None,
-                checkpoint_interval=0,
-                keep_checkpoints_num=1,
-                restore_file=None,
-            ),
-            callbacks=[selection] if selection is not None else None,
-        )
+        with building_prerequisite(self.kind):  # its step records nothing of the job that needs it
+            experiment = Experiment(
+                task=task_config_registry[self.task_name].get_task(self.task_config),
+                algorithm_config=self.algorithm_config,
+                model_config=model_config_from_dict(self.actor),
+                critic_model_config=model_config_from_dict(self.critic),
+                seed=self.seed,
+                config=dataclasses.replace(
+                    self.experiment_config,
+                    save_folder=str(scratch),
+                    checkpoint_at_end=selection is None,
+                    checkpoint_interval=0,
+                    keep_checkpoints_num=1,
+                    restore_file=None,
+                ),
+                callbacks=[selection] if selection is not None else None,
+            )
         self.entry.check_room(checkpoint_bytes(experiment), scratch)
         experiment.run()
         return experiment

@@ -21,8 +21,11 @@ the task's metric callbacks are attached, and the check of the run folder's room
 from __future__ import annotations
 
 import dataclasses
+import shutil
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple
+
+from hydra.core.hydra_config import HydraConfig
 
 from benchmarl.algorithms import algorithm_config_registry
 
@@ -44,7 +47,8 @@ from benchmarl_mates.prerequisites.record import (
     checkpoint_record, outside_network_record, PREREQUISITES_FILE, read_prerequisites, write_prerequisites,
 )
 from benchmarl_mates.prerequisites.run import (
-    algorithm_fields, algorithm_name, check_run_configs, PrerequisiteRun, read_record, spec_shapes,
+    algorithm_fields, algorithm_name, building_a_prerequisite, check_run_configs, PrerequisiteRun, read_record,
+    spec_shapes,
 )
 from benchmarl_mates.prerequisites.settings import (
     configured_run, preserved_random_state, resolve_checkpoint, RunSettings, with_overrides,
@@ -132,6 +136,7 @@ class PrerequisiteStep:
         self.prepare_models(name)
         self.prepare_own(name)
         self.experiment.prerequisites = dict(self.prerequisites)
+        self.copy_hydra_record()
         self.attach_callbacks([RunFolderRoom()])
         if name in PROFILES:
             self.attach_callbacks(profile_of(name).callbacks())
@@ -305,6 +310,22 @@ class PrerequisiteStep:
         with preserved_random_state():
             view = read_solo_view(experiment.task, group, key, shape, experiment.continuous_actions)
         return {"key": key, **view}
+
+    def copy_hydra_record(self) -> None:
+        """Under Hydra, a run whose folder is not inside the job's output folder
+        (``experiment.save_folder=<elsewhere>``) gets a copy of the job's ``.hydra`` record and
+        plan beside its other records, so that the evaluator and the inspection find what
+        composed it (they look up to 3 folders above a run)."""
+        if not HydraConfig.initialized() or building_a_prerequisite():
+            return
+        hydra = HydraConfig.get()
+        output = Path(hydra.runtime.output_dir).resolve()
+        folder = Path(self.experiment.folder_name).resolve()
+        if output == folder or output in folder.parents or hydra.output_subdir is None:
+            return
+        shutil.copytree(output / hydra.output_subdir, folder / ".hydra", dirs_exist_ok=True)
+        if (output / "plan.json").is_file():
+            shutil.copyfile(output / "plan.json", folder / "plan.json")
 
     def record_prerequisite(self, kind: str, checkpoint: str) -> None:
         """Records the ``kind`` checkpoint (its path, digest and frames, and whether it is a
