@@ -187,4 +187,4 @@ def test_the_solo_phase_has_no_critic_warmup(tmp_path):
     assert experiment.algorithm.critic_warmup_frames == 600
     from benchmarl_mates.prerequisites.step import plain_algorithm_config
 
-    assert plain_algorithm_config(experiment, "isac").critic_warmup_frames == 0
+    assert plain_algorithm_config(experiment.algorithm_config, "isac").critic_warmup_frames == 0

@@ -136,8 +136,9 @@ class PrerequisiteStep:
         self.prepare_models(name)
         self.prepare_own(name)
         self.experiment.prerequisites = dict(self.prerequisites)
-        self.copy_hydra_record()
-        self.attach_callbacks([RunFolderRoom()])
+        if not building_a_prerequisite():  # the job's run (a prerequisite's own is the cache's to check and keep)
+            self.copy_hydra_record()
+            self.attach_callbacks([RunFolderRoom()])
         if name in PROFILES:
             self.attach_callbacks(profile_of(name).callbacks())
 
@@ -316,7 +317,7 @@ class PrerequisiteStep:
         (``experiment.save_folder=<elsewhere>``) gets a copy of the job's ``.hydra`` record and
         plan beside its other records, so that the evaluator and the inspection find what
         composed it (they look up to 3 folders above a run)."""
-        if not HydraConfig.initialized() or building_a_prerequisite():
+        if not HydraConfig.initialized():
             return
         hydra = HydraConfig.get()
         output = Path(hydra.runtime.output_dir).resolve()
