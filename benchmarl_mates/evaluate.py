@@ -43,7 +43,7 @@ from benchmarl.experiment import Experiment
 
 from benchmarl_mates import arguments
 from benchmarl_mates.digests import ChangedInputError, check_content
-from benchmarl_mates.plan import given_options, plan_of
+from benchmarl_mates.plan import given_options, plan_of, read_plan
 from benchmarl_mates.prerequisites.record import (
     CHECKPOINT_KINDS, compare_inputs, DERIVED_RECORDS, GIVEN_CHECKPOINTS, PREREQUISITES_FILE, read_prerequisites,
 )
@@ -176,6 +176,7 @@ def run_overrides(folder: Path) -> Tuple[List[str], str]:
     overrides = [o for o in OmegaConf.load(recorded / "overrides.yaml") if not _REPLACED.match(o)]
     hydra = OmegaConf.load(recorded / "hydra.yaml").hydra
     config_name = hydra.job.config_name
+    read_plan(recorded.parent, hydra.runtime.choices.model)  # the run's plan, where it wrote one, must read
     # a run launched on its config's default algorithm or task: named as it composed them
     overrides += [f"{group}={hydra.runtime.choices[group]}" for group in ("algorithm", "task")
                   if not any(o.startswith(f"{group}=") for o in overrides)]
@@ -386,7 +387,7 @@ def main(argv: Optional[Sequence[str]] = None) -> None:
         print(f"evaluating {checkpoint}", flush=True)
         try:
             overrides, config_name = run_overrides(checkpoint.parent.parent)
-        except (ChangedInputError, CheckpointError, FileNotFoundError) as error:
+        except (ChangedInputError, CheckpointError, FileNotFoundError, ValueError) as error:
             parser.error(str(error))
         out = args.out or (checkpoint.parent.parent / "team_sizes")
     else:

@@ -114,6 +114,12 @@ class RecordedPlan:
         return self.verdicts.get(option, (None, None))[0] is not None
 
 
+def label_of(model: str) -> str:
+    """The paper's name of the method ``model=<model>`` (Classic MARL for BenchMARL's own)."""
+    method = METHODS.get(model)
+    return method.label if method else ("Classic MARL" if model == CLASSIC_VMAS else model)
+
+
 def write_plan(plan: RunPlan, folder: str | Path) -> Path:
     """Writes ``plan`` to ``<folder>/plan.json`` (atomically); returns the path."""
     path = Path(folder) / PLAN_FILE
@@ -121,19 +127,24 @@ def write_plan(plan: RunPlan, folder: str | Path) -> Path:
     return path
 
 
-def read_plan(folder: str | Path) -> Optional[RecordedPlan]:
+def read_plan(folder: str | Path, model: Optional[str] = None) -> Optional[RecordedPlan]:
     """The plan a run recorded in ``folder`` (``None``: a run from before plans were written,
-    whose plan its readers build again); a file that cannot be read is named with the fix."""
+    whose plan its readers build again); a file that cannot be read, or that names another
+    method than ``model=<model>`` its ``.hydra`` record composed, is named with the fix."""
     path = Path(folder) / PLAN_FILE
     if not path.is_file():
         return None
+    fix = "it was cut or changed by hand; restore it, or delete it to have the plan built again from the run's .hydra"
     try:
         record = json.loads(path.read_text())
         verdicts = {k: (v["read_by"], v["unread"]) for k, v in record["options"].items()}
-        return RecordedPlan(str(record["label"]), verdicts)
+        recorded = RecordedPlan(str(record["label"]), verdicts)
     except (ValueError, KeyError, TypeError, AttributeError) as error:
-        raise ValueError(f"{path} cannot be read ({type(error).__name__}: {error}): it was cut or changed by hand; "
-                         "restore it, or delete it to have the plan built again from the run's .hydra record.") from None
+        raise ValueError(f"{path} cannot be read ({type(error).__name__}: {error}): {fix}.") from None
+    if model is not None and recorded.label != label_of(model):
+        raise ValueError(f"{path} names the method {recorded.label!r}, but the run's .hydra record composed "
+                         f"model={model} ({label_of(model)}): {fix}.")
+    return recorded
 
 
 def _fields(config: Any) -> Dict[str, Any]:
@@ -172,7 +183,7 @@ def plan_of(config: DictConfig, choices: Optional[Mapping[str, str]] = None,
     if step is not None and check:  # this package's algorithm: the run's own option checks, on new configs
         notes = step(algorithm_config, built).check_settings()
     method = METHODS.get(model)
-    label = method.label if method else ("Classic MARL" if model == CLASSIC_VMAS else model)
+    label = label_of(model)
     plan = RunPlan(model, label, algorithm, task, built, algorithm_config, checked=step is not None and check)
     plan = dataclasses.replace(plan, prerequisite_runs=tuple(
         kind for kind, entry in (("solo", "select"), ("expert", "select"))

@@ -424,3 +424,18 @@ def test_a_run_saved_outside_its_hydra_folder_can_be_evaluated(tmp_path):
     assert (folder / ".hydra" / "overrides.yaml").is_file() and (folder / "plan.json").is_file()
     overrides, config_name = run_overrides(latest_checkpoint(folder).parent.parent)
     assert config_name == "config" and "model=mates" in overrides
+    (folder / "plan.json").write_text('{"label": "MATES", "opt')  # the evaluator reads the plan it rebuilds from
+    with pytest.raises(ValueError, match=r"plan.json cannot be read \(JSONDecodeError"):
+        run_overrides(latest_checkpoint(folder).parent.parent)
+
+
+def test_a_plan_that_names_another_method_than_its_run_is_refused(tmp_path):
+    """plan.json's label edited to Classic MARL made the aggregate show a MATES run as one."""
+    import json
+
+    runs = _copy_runs(tmp_path, f"algorithm=isac,model=mates,seed=0,solo.experiment.max_n_frames=1920000,{SOLO_BUDGET}/*")
+    (folder,) = [p.parent.parent for p in runs.rglob(".hydra/overrides.yaml")]
+    (folder / "plan.json").write_text(json.dumps({"label": "Classic MARL", "options": {}}))
+    with pytest.raises(ValueError, match=r"plan.json names the method 'Classic MARL', but the run's .hydra record "
+                                         r"composed model=mates \(MATES\)"):
+        finished_runs(runs, "fig3")

@@ -80,7 +80,7 @@ class Run:
         config = OmegaConf.load(folder / ".hydra" / "config.yaml")
         #: what the run read (its plan.json; a run from before plans were written: its overrides composed again)
         app = OmegaConf.select(hydra, "job.config_name") or ("reproduce" if "scale" in overrides else "config")
-        plan = read_plan(folder) or plan_of(compose_config(given, app), check=False)
+        plan = read_plan(folder, choices["model"]) or plan_of(compose_config(given, app), check=False)
         self.base_method = plan.label
         self.adapter_start = [overrides["model.adapter_init"]] if "model.adapter_init" in overrides else []
         #: settings beyond the run's cell, budget, method, adapter start and seed that the run read, with the
