@@ -176,7 +176,7 @@ def run_overrides(folder: Path) -> Tuple[List[str], str]:
     overrides = [o for o in OmegaConf.load(recorded / "overrides.yaml") if not _REPLACED.match(o)]
     hydra = OmegaConf.load(recorded / "hydra.yaml").hydra
     config_name = hydra.job.config_name
-    read_plan(recorded.parent, hydra.runtime.choices.model)  # the run's plan, where it wrote one, must read
+    read_plan(recorded.parent, OmegaConf.select(hydra, "runtime.choices.model"))  # where it wrote one, it must read
     # a run launched on its config's default algorithm or task: named as it composed them
     overrides += [f"{group}={hydra.runtime.choices[group]}" for group in ("algorithm", "task")
                   if not any(o.startswith(f"{group}=") for o in overrides)]

@@ -602,8 +602,7 @@ def test_a_solo_checkpoint_is_not_an_r2bc_expert(tmp_path):
     solo = solo_run(tmp_path, cache=tmp_path / "cache").checkpoint()
     before = _checkpoints_under(tmp_path)
     with pytest.raises(CheckpointError, match=r"expert checkpoint .* comes from a prerequisite run of kind 'solo' \(a policy trained alone"):
-        experiment_from_overrides(ci_overrides(tmp_path, "r2bc", "vmas/navigation", f"expert.checkpoint={solo}",
-                                               f"expert.cache_dir={tmp_path / 'cache'}"))
+        experiment_from_overrides(ci_overrides(tmp_path, "r2bc", "vmas/navigation", f"expert.checkpoint={solo}"))
     assert _checkpoints_under(tmp_path) == before  # the expert did not train
 
 
