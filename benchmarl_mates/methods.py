@@ -154,6 +154,12 @@ def check_method_algorithm(model: str, algorithm: str) -> None:
 SETTINGS_NODES = ("solo", "expert", "r2bc", "pegmarl")
 
 
+def label_of(model: str) -> str:
+    """The paper's name of the method ``model=<model>`` (Classic MARL for BenchMARL's own)."""
+    method = METHODS.get(model)
+    return method.label if method else ("Classic MARL" if model == CLASSIC_VMAS else model)
+
+
 def settings_node_hints(overrides) -> list:
     """One line per ``<node>.*`` override whose method reads no such node (``model=r2bc
     solo.policy=...``, ``model=layers/mlp solo.select=...``), which Hydra refuses in its own
@@ -163,7 +169,7 @@ def settings_node_hints(overrides) -> list:
         return []
     method = METHODS.get(model)
     reads = set(method.settings) if method is not None and not model.startswith("layers/") else set()
-    label = method.label if method is not None else ("Classic MARL" if model == CLASSIC_VMAS else f"model={model}")
+    label = label_of(model) if model in METHODS or model == CLASSIC_VMAS else f"model={model}"
     hints = []
     for override in overrides:
         node = override.lstrip("+~").split(".", 1)[0]

@@ -19,7 +19,7 @@ import json
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Dict, List, Mapping, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence
 
 from omegaconf import DictConfig, OmegaConf
 
@@ -33,7 +33,7 @@ from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.algorithms.pegmarl import PegMarl
 from benchmarl_mates.algorithms.r2bc import R2bc
 from benchmarl_mates.losses import DESCRIPTIONS, NO_CRITIC, SOLO_CRITIC
-from benchmarl_mates.methods import CLASSIC_VMAS, METHODS
+from benchmarl_mates.methods import label_of, METHODS
 from benchmarl_mates.models.roles import SoloBackedConfig
 from benchmarl_mates.models.solo_network import model_config_from_dict
 from benchmarl_mates.prerequisites.step import step_class
@@ -114,12 +114,6 @@ class RecordedPlan:
         return self.verdicts.get(option, (None, None))[0] is not None
 
 
-def label_of(model: str) -> str:
-    """The paper's name of the method ``model=<model>`` (Classic MARL for BenchMARL's own)."""
-    method = METHODS.get(model)
-    return method.label if method else ("Classic MARL" if model == CLASSIC_VMAS else model)
-
-
 def write_plan(plan: RunPlan, folder: str | Path) -> Path:
     """Writes ``plan`` to ``<folder>/plan.json`` (atomically); returns the path."""
     path = Path(folder) / PLAN_FILE
@@ -165,15 +159,11 @@ def given_options(overrides: Sequence[str]) -> List[str]:
     return [o.lstrip("+~").split("=", 1)[0] for o in overrides]
 
 
-def plan_of(config: DictConfig, choices: Optional[Mapping[str, str]] = None,
-            overrides: Optional[Sequence[str]] = None, check: bool = True) -> RunPlan:
-    """The plan of the job ``config`` (with its ``hydra`` node, or with ``choices`` and
-    ``overrides`` read from a run folder's ``.hydra`` record); raises ``ValueError`` with the
+def plan_of(config: DictConfig, check: bool = True) -> RunPlan:
+    """The plan of the job ``config`` (with its ``hydra`` node); raises ``ValueError`` with the
     option checks' one line where a run would refuse its options (``check=False``: a finished
     run's plan, whose options were checked when it ran)."""
-    if choices is None:
-        choices = config.hydra.runtime.choices
-        overrides = list(config.hydra.overrides.task)
+    choices, overrides = config.hydra.runtime.choices, list(config.hydra.overrides.task)
     model, algorithm, task = choices["model"], choices["algorithm"], choices["task"]
     algorithm_config = load_algorithm_config_from_hydra(config.algorithm)
     built = BuiltConfigs(load_experiment_config_from_hydra(config.experiment), _model_config(config, "model"),
@@ -185,10 +175,11 @@ def plan_of(config: DictConfig, choices: Optional[Mapping[str, str]] = None,
     method = METHODS.get(model)
     label = label_of(model)
     plan = RunPlan(model, label, algorithm, task, built, algorithm_config, checked=step is not None and check)
+    # a prerequisite's run trains (or is reused) exactly where its settings' select is read
     plan = dataclasses.replace(plan, prerequisite_runs=tuple(
-        kind for kind, entry in (("solo", "select"), ("expert", "select"))
-        if (_solo_verdict if kind == "solo" else _expert_verdict)(entry, plan, _node(plan, kind)) == (f"the {_run_noun(kind)}", None)))
-    written = dict(zip(given_options(overrides or []), (o.partition("=")[2] for o in overrides or [])))
+        kind for kind, verdict in (("solo", _solo_verdict), ("expert", _expert_verdict))
+        if verdict("select", plan, _node(plan, kind))[0] is not None))
+    written = dict(zip(given_options(overrides), (o.partition("=")[2] for o in overrides)))
     for option in written:
         # a group's choice (algorithm=ippo) as written; an option at the value the run composed
         plan.values[option] = written[option] if "." not in option else OmegaConf.select(config, option, default=None)
@@ -315,15 +306,11 @@ def _expert_verdict(entry: str, plan: RunPlan, expert: Dict[str, Any]) -> tuple:
     return _prerequisite_verdict("expert", entry, expert, needed=True, why="")
 
 
-def _run_noun(kind: str) -> str:
-    return "solo phase" if kind == "solo" else f"{kind} run"
-
-
 def _prerequisite_verdict(kind: str, entry: str, settings: Dict[str, Any], needed: bool, why: str) -> tuple:
     """Who reads ``<kind>.<entry>`` of a prerequisite the run ``needed`` (``why`` not):
     ``checkpoint`` is the prerequisite; the others (``SOLO_PHASE``) are read by its run
     alone, which does not run beside a given checkpoint."""
-    run = _run_noun(kind)
+    run = "solo phase" if kind == "solo" else f"{kind} run"
     if not needed:
         return None, f"no {run} or {kind} checkpoint is read: {why}"
     if entry == "checkpoint":
