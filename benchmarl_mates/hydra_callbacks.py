@@ -96,10 +96,9 @@ def check_restored_config(config: DictConfig, plan: RunPlan) -> None:
             value = {k: v for k, v in value.items() if k not in ("solo", "expert")}
         return value
 
-    nodes = (*RESTORED_NODES, "experiment") if plan.prerequisite_runs else RESTORED_NODES
     try:
-        differ = [k for k in nodes if k != "experiment" and plain(theirs, k) != plain(ours, k)]
-        if "experiment" in nodes:
+        differ = [k for k in RESTORED_NODES if plain(theirs, k) != plain(ours, k)]
+        if plan.prerequisite_runs:
             mine, recorded = plain(ours, "experiment"), plain(theirs, "experiment")
             differ += [f"experiment.{k}" for k in sorted(set(mine) | set(recorded))
                        if k != "restore_file" and mine.get(k) != recorded.get(k)]
