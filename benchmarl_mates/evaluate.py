@@ -308,8 +308,10 @@ def evaluate_team_sizes(
             experiment = rebuilt_run(sized, config_name, checkpoint)
         else:  # the evaluator trains nothing, by this door either
             run = " ".join(overrides)
-            with training_forbidden(f"the evaluator trains nothing: make it first with `python -m benchmarl.run {run}` "
-                                    "(its solo phase is then cached), or give its checkpoint (solo.checkpoint=...)"):
+            # <kind>: the run's (the solo phase is the same at every team size, R2BC's expert is not)
+            with training_forbidden(f"the evaluator trains nothing: make it first with `python -m benchmarl.run {run} "
+                                    f"task.{profile.team_key}={size}` (its <kind> run is then cached), or give its "
+                                    "checkpoint (<kind>.checkpoint=...)"):
                 experiment = experiment_from_overrides(sized, config_name)
             check_nothing_to_train(experiment, run)
         table = held_out_metrics(experiment, episodes=episodes, seed=seed)

@@ -91,10 +91,24 @@ class RunPlan:
             raise ValueError(f"{option}={_shown(self.values.get(option))}: nothing in this run reads it ({why}), so it "
                              "would change nothing. Drop it.")
 
+    def rates(self) -> Dict[str, Optional[float]]:
+        """``{"actor", "critic"}`` -> the learning rate their trainable tensors train at:
+        ``model.lr`` and ``critic_model.lr``, each else ``experiment.lr``; the actor's where
+        actor and critic share the solo network's encoder; the critic's ``None`` where none
+        is built (the policy is the Q-network; R2BC's learner)."""
+        actor = _rate(self.built.model_config, self.built.config)
+        description = DESCRIPTIONS.get(self.algorithm)
+        if (description is not None and description.critic == NO_CRITIC) or _is(self, R2bc):
+            return {"actor": actor, "critic": None}
+        return {"actor": actor, "critic": actor if _shares_encoder(self) else _rate(self.built.critic_model_config,
+                                                                                      self.built.config)}
+
     def record(self) -> Dict[str, Any]:
         """The plan as plain data (``plan.json``): the method, algorithm and task, each given
-        option with its verdict, the configs as built, the option checks' notes."""
+        option with its verdict, the configs as built, the learning rates, the option checks'
+        notes."""
         return {"method": self.method, "label": self.label, "algorithm": self.algorithm, "task": self.task,
+                "rates": self.rates(),
                 "options": {k: {"value": _plain(self.values.get(k)), "read_by": r, "unread": w}
                             for k, (r, w) in sorted(self.verdicts.items())},
                 "built": {"actor": _fields(self.built.model_config), "critic": _fields(self.built.critic_model_config),
@@ -139,6 +153,12 @@ def read_plan(folder: str | Path, model: Optional[str] = None) -> Optional[Recor
         raise ValueError(f"{path} names the method {recorded.label!r}, but the run's .hydra record composed "
                          f"model={model} ({label_of(model)}): {fix}.")
     return recorded
+
+
+def _rate(model_config: Any, experiment_config: Any) -> float:
+    """The model's own learning rate (this package's models have one), else the experiment's."""
+    own = getattr(model_config, "lr", None)
+    return experiment_config.lr if own is None else own
 
 
 def _fields(config: Any) -> Dict[str, Any]:

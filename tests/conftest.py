@@ -1,5 +1,7 @@
 """Tiny MATES experiments (CI preset, a few iterations) shared by the tests."""
 import os
+import sys
+import textwrap
 
 import pytest
 import torch
@@ -123,7 +125,8 @@ def solo_run(tmp_path, task="vmas/navigation", algorithm="ippo", cache=None, sel
 def assert_built_without_running_anything(experiment, monkeypatch):
     """The experiment's algorithm class, built again from its config, trains, rolls out and
     loads nothing (every prerequisite entry point made to fail shows it: the prerequisite
-    step ran in the config's get_algorithm, before it), and one built without the step says so."""
+    step ran in the config's get_algorithm, before it), and one built without what the step
+    prepared is refused."""
     from benchmarl_mates.prerequisites import demonstrations, run, step
 
     def refused(*args, **kwargs):
@@ -133,10 +136,61 @@ def assert_built_without_running_anything(experiment, monkeypatch):
         for module, name in ((step, "solo_phase"), (step, "configured_run"), (step, "resolve_checkpoint"),
                              (run.PrerequisiteRun, "checkpoint"), (demonstrations.Demonstrations, "load")):
             patch.setattr(module, name, refused)
-        config, cls = experiment.algorithm_config, type(experiment.algorithm)
-        assert cls(**config.__dict__, experiment=experiment).prerequisites == experiment.prerequisites
-        prerequisites = experiment.prerequisites
-        del experiment.prerequisites
-        with pytest.raises(RuntimeError, match="built by its config's get_algorithm, which runs the prerequisite step"):
+        config, cls, prepared = experiment.algorithm_config, type(experiment.algorithm), experiment.algorithm.prepared
+        assert cls(**config.__dict__, experiment=experiment, prepared=prepared).prerequisites == prepared.checkpoints
+        with pytest.raises(TypeError, match="prepared"):  # what the step hands over is no optional extra
             cls(**config.__dict__, experiment=experiment)
-        experiment.prerequisites = prerequisites
+
+
+#: VMAS Navigation (experiment=ci): features per agent, action dims (9 actions where discrete)
+NAVIGATION_FEATURES, NAVIGATION_ACTIONS = 18, 2
+
+
+def outside_sizes(algorithm):
+    """``((actor's input, output), (critic's input, output))`` of an outside solo network
+    for Navigation under ``algorithm`` (by its solo phase's algorithm)."""
+    from benchmarl_mates.losses import DESCRIPTIONS
+
+    solo, d, a = DESCRIPTIONS[algorithm].solo, NAVIGATION_FEATURES, NAVIGATION_ACTIONS
+    actor_out = 9 if solo == "iql" else (a if solo == "iddpg" else 2 * a)
+    return (d, actor_out), (d if solo == "ippo" else d + a, 1)
+
+
+@pytest.fixture(scope="session")
+def outside(tmp_path_factory):
+    """A factory module ``solo_weights_factories`` (seeded networks: the same weights at
+    every call), on ``sys.path``, and the TorchScript files of the same networks, for every
+    algorithm's sizes (:func:`outside_sizes`)."""
+    from benchmarl_mates.losses import DESCRIPTIONS
+
+    folder = tmp_path_factory.mktemp("outside_weights")
+    (folder / "solo_weights_factories.py").write_text(textwrap.dedent('''
+        import torch
+        from torch import nn
+
+        def network(n_in, n_out, seed):
+            torch.manual_seed(seed)
+            return nn.Sequential(nn.Linear(n_in, 32), nn.Tanh(), nn.Linear(32, n_out))
+    ''') + "".join(
+        f"\ndef {role}_{n_in}_{n_out}():\n    return network({n_in}, {n_out}, {seed})\n"
+        for seed, (role, n_in, n_out) in enumerate(sorted({
+            (role, *size) for a in DESCRIPTIONS for role, size in zip(("actor", "critic"), outside_sizes(a))}))))
+    sys.path.insert(0, str(folder))
+    import solo_weights_factories
+
+    for name in dir(solo_weights_factories):
+        if name.startswith(("actor_", "critic_")):
+            torch.jit.save(torch.jit.script(getattr(solo_weights_factories, name)()), folder / f"{name}.pt")
+    yield folder
+    sys.path.remove(str(folder))
+    sys.modules.pop("solo_weights_factories", None)
+
+
+def outside_networks(outside, algorithm, source):
+    """``{"actor", "critic"}`` -> the ``solo.policy``/``solo.critic`` value of the
+    ``outside`` networks for ``algorithm``: ``source`` ``"factory"`` (``module:function``) or
+    ``"torchscript"`` (a file)."""
+    (a_in, a_out), (c_in, c_out) = outside_sizes(algorithm)
+    names = {"actor": f"actor_{a_in}_{a_out}", "critic": f"critic_{c_in}_{c_out}"}
+    return {role: f"solo_weights_factories:{n}" if source == "factory" else str(outside / f"{n}.pt")
+            for role, n in names.items()}

@@ -153,5 +153,5 @@ def test_the_readmes_python_api_builds_a_mates_experiment_with_benchmarls_own_ex
         critic_model_config=dataclasses.replace(MatesMlpConfig.get_from_yaml(), train_head=True),
         seed=0, config=config,
     )
-    assert Path(experiment.prerequisites["solo"]).is_file()
+    assert Path(experiment.algorithm.prerequisites["solo"]).is_file()
     assert experiment_parameter_counts(experiment)["agents"].trainable == 5_029  # as model=mates

@@ -35,7 +35,7 @@ def test_pegmarl_cell(tmp_path, algorithm, task, capsys, monkeypatch):
     assert "solo phase" in printed  # the demonstrations come from the solo expert MATES uses
     assert "PegMARL discriminators, shared by the agents: behaviour" in printed
     # the solo policy the demonstrations came from is the run's record, as MATES' solo checkpoint is
-    assert set(experiment.prerequisites) == {"solo"} and experiment.prerequisites["solo"].endswith(".pt")
+    assert set(experiment.algorithm.prerequisites) == {"solo"} and experiment.algorithm.prerequisites["solo"].endswith(".pt")
     classic = experiment_from_overrides(
         [f"algorithm={algorithm}", f"model={'layers/pogema_resnet' if task.startswith('pogema') else 'layers/mlp'}",
          f"task={task}", "experiment=ci", f"experiment.save_folder={tmp_path}", *CELLS[algorithm, task]]

@@ -124,14 +124,14 @@ def test_a_task_setting_given_and_one_left_at_the_same_value_are_one_cell(tmp_pa
 
 def test_the_evaluator_given_overrides_trains_nothing(tmp_path, capsys):
     """README's own example door (``--overrides``) with no cached solo phase: refused, naming
-    the command that makes it, and nothing trained into the cache."""
+    the command that makes it, and nothing trained or made in the cache (not even its folder)."""
     cache = tmp_path / "cache"
     with pytest.raises(SystemExit):
         evaluate.main(["--overrides", "algorithm=ippo", "model=solo", "task=vmas/navigation", "experiment=ci",
                        f"solo.cache_dir={cache}", "--n-agents", "2", "--episodes", "1", "--out", str(tmp_path)])
     err = capsys.readouterr().err
     assert "is not in the cache, and the evaluator trains nothing: make it first with `python -m benchmarl.run " in err
-    assert not list(cache.rglob("*.pt"))
+    assert not cache.exists(), "a reader made the cache's folders"
 
 
 def test_a_checkpoint_of_another_seeds_run_is_not_restored_into_that_runs_folder(tmp_path):
@@ -439,3 +439,55 @@ def test_a_plan_that_names_another_method_than_its_run_is_refused(tmp_path):
     with pytest.raises(ValueError, match=r"plan.json names the method 'Classic MARL', but the run's .hydra record "
                                          r"composed model=mates \(MATES\)"):
         finished_runs(runs, "fig3")
+
+
+#: methods whose runs the every-door test trains (the default suite: one that trains an
+#: adapter, one with nothing to train, and each expert-guided baseline's own inputs)
+DOOR_METHODS = [pytest.param(m, marks=() if m in ("mates", "random", "pegmarl", "r2bc") else (pytest.mark.slow,))
+                for m in ("mates", "mates_nh", "finetune", "solo", "solo_visible", "random", "adapter_only",
+                          "frozen_random", "pegmarl", "r2bc", "layers/mlp")]
+
+
+@pytest.mark.parametrize("method", DOOR_METHODS)
+def test_the_evaluator_and_the_inspection_train_nothing_through_any_door(method, tmp_path, monkeypatch, capsys):
+    """A finished run of every method, read by the evaluator through each of its doors (the
+    run folder, a checkpoint, and ``--overrides`` where the method has nothing to train) and
+    by the inspection, with every way to train made to raise: each reads, none trains."""
+    import subprocess
+    import sys
+
+    from benchmarl.experiment import Experiment
+
+    from benchmarl_mates import inspection
+
+    run = tmp_path / "run"
+    overrides = ["algorithm=ippo", f"model={method}", "task=vmas/navigation", "experiment=ci"]
+    done = subprocess.run([sys.executable, "-m", "benchmarl.run", *overrides, f"hydra.run.dir={run}"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=900)
+    assert done.returncode == 0, done.stderr[-3000:]
+    (checkpoint,) = run.glob("*/checkpoints/checkpoint_1200.pt")
+
+    def trains(*args, **kwargs):
+        raise AssertionError("a reader trained")
+
+    for owner, name in ((Experiment, "run"), (Experiment, "_optimizer_loop"), (torch.optim.Adam, "step")):
+        monkeypatch.setattr(owner, name, trains)
+    evaluate.main([str(run), "--n-agents", "2", "--episodes", "1", "--out", str(tmp_path / "by_folder")])
+    evaluate.main([str(checkpoint), "--n-agents", "2", "--episodes", "1", "--out", str(tmp_path / "by_checkpoint")])
+    for door in ("by_folder", "by_checkpoint"):
+        assert (tmp_path / door / "team_sizes.json").is_file()
+    capsys.readouterr()
+    door = ["--overrides", *overrides, "--n-agents", "2", "--episodes", "1", "--out", str(tmp_path / "by_overrides")]
+    if method in ("solo", "solo_visible", "random"):  # nothing to train: its overrides are the method
+        evaluate.main(door)
+        assert (tmp_path / "by_overrides" / "team_sizes.json").is_file()
+    else:  # refused in one line: untrained, or (R2BC) its expert for this team size is not cached
+        with pytest.raises(SystemExit):
+            evaluate.main(door)
+        err = capsys.readouterr().err
+        assert ("built from its overrides it is untrained" in err if method != "r2bc" else
+                "The expert run " in err and "task.n_agents=2` (its expert run is then cached), or give its checkpoint "
+                "(expert.checkpoint=...)" in err), err[-400:]
+    if method in ("mates", "mates_nh", "adapter_only", "frozen_random"):  # an adapter to picture
+        inspection.main([str(checkpoint.parent.parent), "--episodes", "2", "--out", str(tmp_path / "inspection")])
+        assert (tmp_path / "inspection" / "inspection.csv").is_file()

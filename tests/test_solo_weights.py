@@ -8,13 +8,13 @@ this package's record), a factory ``package.module:function`` and a TorchScript 
 expected values are read from the source itself (``torch.load`` of the checkpoint, the
 factory called again, the TorchScript file loaded again), not through the package."""
 import shutil
-import sys
-import textwrap
 
 import pytest
 import torch
 
 from benchmarl_mates.compose import experiment_from_overrides
+
+from conftest import outside_networks
 from benchmarl_mates.models.roles import role_models
 
 
@@ -45,50 +45,12 @@ SOLO_PREFIXES = {
 TARGETS = {"qvalue_network": "target_qvalue_network_params", "value_network": "target_value_network_params",
            "actor_network": "target_actor_network_params", "local_value_network": "target_local_value_network_params"}
 DISCRETE = {"iql", "vdn", "qmix"}
-D, ACTIONS = 18, 2  # Navigation: features per agent, action dims (9 discrete actions)
 SOURCES = ["cache", "plain", "factory", "torchscript"]
 METHODS = ["mates", "mates_nh", "finetune", "solo"]
 
 
-def _sizes(algorithm):
-    """(actor's input, output), (critic's input, output) of an outside solo network."""
-    actor_out = 9 if algorithm in DISCRETE else (ACTIONS if LOSSES[algorithm][0] == "iddpg" else 2 * ACTIONS)
-    critic_in = D if LOSSES[algorithm][0] == "ippo" else D + ACTIONS
-    return (D, actor_out), (critic_in, 1)
-
-
-@pytest.fixture(scope="module")
-def outside(tmp_path_factory):
-    """A factory module ``solo_weights_factories`` (seeded networks: the same weights at
-    every call) and the TorchScript files of the same networks."""
-    folder = tmp_path_factory.mktemp("outside_weights")
-    (folder / "solo_weights_factories.py").write_text(textwrap.dedent('''
-        import torch
-        from torch import nn
-
-        def network(n_in, n_out, seed):
-            torch.manual_seed(seed)
-            return nn.Sequential(nn.Linear(n_in, 32), nn.Tanh(), nn.Linear(32, n_out))
-    ''') + "".join(
-        f"\ndef {role}_{n_in}_{n_out}():\n    return network({n_in}, {n_out}, {seed})\n"
-        for seed, (role, n_in, n_out) in enumerate(sorted({
-            (role, *size) for a in LOSSES for role, size in zip(("actor", "critic"), _sizes(a))}))))
-    sys.path.insert(0, str(folder))
-    import solo_weights_factories
-
-    for name in dir(solo_weights_factories):
-        if name.startswith(("actor_", "critic_")):
-            torch.jit.save(torch.jit.script(getattr(solo_weights_factories, name)()), folder / f"{name}.pt")
-    yield folder
-    sys.path.remove(str(folder))
-    sys.modules.pop("solo_weights_factories", None)
-
-
 def _outside_overrides(outside, algorithm, source, method):
-    (a_in, a_out), (c_in, c_out) = _sizes(algorithm)
-    name = {"actor": f"actor_{a_in}_{a_out}", "critic": f"critic_{c_in}_{c_out}"}
-    given = {role: (f"solo_weights_factories:{n}" if source == "factory" else str(outside / f"{n}.pt"))
-             for role, n in name.items()}
+    given = outside_networks(outside, algorithm, source)
     overrides = [f"solo.policy={given['actor']}"]
     # MATES trains the critic's last layer, which a TorchScript module does not show: it has no solo.critic there
     if LOSSES[algorithm][2] is not None and not (source == "torchscript" and method == "mates"):

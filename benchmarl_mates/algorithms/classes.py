@@ -15,21 +15,21 @@ import dataclasses
 from dataclasses import field
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
-from benchmarl.algorithms.common import AlgorithmConfig
-
 from benchmarl_mates.losses import LossDescription
 
-#: the prerequisite step, ``step(config, experiment)``: set by the package's ``register()``
+#: the prerequisite step, ``step(config, experiment) -> what the constructor is handed as
+#: prepared``: set by the package's ``register()``
 PREREQUISITE_STEP: List[Callable[[Any, Any], None]] = []
 
 
 def _get_algorithm(self, experiment):
-    """The prerequisite step, then BenchMARL's ``get_algorithm``."""
+    """The prerequisite step, then the algorithm as BenchMARL's ``get_algorithm`` builds it,
+    also handed what the step prepared (BenchMARL's passes the config's fields alone)."""
     if not PREREQUISITE_STEP:
         raise RuntimeError(f"{type(self).__name__}: no prerequisite step is registered; import benchmarl_mates "
                            "(its register() adds it) before building an experiment.")
-    PREREQUISITE_STEP[0](self, experiment)
-    return AlgorithmConfig.get_algorithm(self, experiment)
+    prepared = PREREQUISITE_STEP[0](self, experiment)
+    return self.associated_class()(**self.__dict__, experiment=experiment, prepared=prepared)
 
 
 def settings_node(name: str) -> Tuple[str, type, Any]:

@@ -2,9 +2,10 @@
 where the loss reads them, roles applied, and only trainable tensors in the optimizers.
 
 Prepared before the algorithm is built, by the prerequisite step its config runs
-(``prerequisites/step.py``): the models' solo networks, checkpoints and solo view, the
-prerequisite record (``experiment.prerequisites``), the task's callbacks. The constructor
-runs nothing.
+(``prerequisites/step.py``): the models' solo networks, checkpoints and solo view (new model
+configs on the experiment), the task's callbacks, and what the constructor is handed as
+``prepared`` (:class:`Prepared`: the checkpoints the run built on, PegMARL's
+demonstrations). The constructor runs nothing.
 
 Frozen: once each loss is built, the solo weights are written into its copies
 (``algorithms/solo_weights.py``) and ``apply_roles`` sets every parameter's
@@ -21,7 +22,8 @@ What differs between BenchMARL's algorithms is said once per algorithm, in its
 """
 from __future__ import annotations
 
-from typing import Dict, List, Optional, Set, Tuple
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional, Set, Tuple
 
 from benchmarl_mates.accounting import report_parameters
 from benchmarl_mates.algorithms.learning_rates import describe, EXPERIMENT_LR, param_group, Rate
@@ -35,6 +37,17 @@ def model_lr(model_config) -> Optional[float]:
     return getattr(model_config, "lr", None)
 
 
+@dataclass(frozen=True)
+class Prepared:
+    """What the prerequisite step hands the algorithm's constructor: ``checkpoints``,
+    ``{kind: checkpoint path}`` the run built on (``solo``, ``expert``; its
+    ``prerequisites.json`` holds their digests); ``demonstrations``: PegMARL's expert
+    transitions (``{"observation", "action", "next_observation"}``, ``[n, ...]``), else ``None``."""
+
+    checkpoints: Dict[str, str] = field(default_factory=dict)
+    demonstrations: Optional[Any] = None
+
+
 #: BenchMARL algorithm name -> its MATES config class (filled by ``algorithms/variants.py``)
 MATES_CONFIGS: Dict[str, type] = {}
 
@@ -46,17 +59,15 @@ class MatesAlgorithm:
 
     description: LossDescription
 
-    def __init__(self, solo: Dict, **kwargs):
+    def __init__(self, solo: Dict, prepared: Prepared, **kwargs):
         super().__init__(**kwargs)
-        if not hasattr(self.experiment, "prerequisites"):
-            raise RuntimeError(f"{type(self).__name__} is built by its config's get_algorithm, which runs the "
-                               "prerequisite step first; build it through the config.")
+        self.prepared = prepared
         del solo  # the settings node the step read
 
     @property
     def prerequisites(self) -> Dict[str, str]:
         """``{kind: checkpoint}`` the run built on (its ``prerequisites.json``)."""
-        return self.experiment.prerequisites
+        return self.prepared.checkpoints
 
     def _get_loss(self, group: str, policy_for_loss, continuous: bool):
         loss, use_target = super()._get_loss(group, policy_for_loss, continuous)

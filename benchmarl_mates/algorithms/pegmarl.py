@@ -139,7 +139,7 @@ class PegMarl:
         self.settings = settings_from("pegmarl", PegMarlSettings, pegmarl)
         super().__init__(**kwargs)
         (group,) = self.group_map
-        self.demonstrations = self.experiment.demonstrations  # the prerequisite step's
+        self.demonstrations = self.prepared.demonstrations  # the prerequisite step's
         continuous = self.experiment.continuous_actions
         self.observed = self._observed_features(group)
         observation = int(self.observed.sum())

@@ -198,8 +198,9 @@ _FORBIDDEN: List[str] = []
 
 @contextmanager
 def training_forbidden(reason: str) -> Iterator[None]:
-    """Within it a prerequisite run that is not cached is refused with ``reason`` instead of
-    trained: what only reads a run (the evaluator, the inspection) never trains."""
+    """Within it a prerequisite run that is not cached is refused with ``reason`` (where
+    ``<kind>`` reads as the run's kind: solo, expert) instead of trained, and nothing is made
+    in the cache: what only reads a run (the evaluator, the inspection) never trains."""
     _FORBIDDEN.append(reason)
     try:
         yield
@@ -342,7 +343,15 @@ class PrerequisiteRun:
 
     def checkpoint(self) -> Path:
         """The run's checkpoint: reused from the cache (after waiting for another process
-        that is training it), else trained now (and cached)."""
+        that is training it), else trained now (and cached). Where training is forbidden (a
+        reader), the cache is only looked in: nothing is made or cleared there."""
+        if _FORBIDDEN:
+            self.entry.wait_for_others()
+            cached = None if self.retrain else self.cached_checkpoint()
+            if cached is None:
+                self.refuse_if_forbidden()
+            print(f"[benchmarl-mates] {self.kind} phase reused: {cached}", flush=True)
+            return cached
         check_cache_dir(self.cache_dir, self.cache_setting, self.kind)  # a file, or a folder that cannot be made
         self.entry.clear_stale()
         if not self.retrain:
@@ -387,10 +396,15 @@ class PrerequisiteRun:
         own = [{k: record[k] for k in ("checkpoint", "checkpoint_sha256")}] if "checkpoint_sha256" in record else []
         return own + list(record.get("earlier_checkpoints", []))
 
+    def refuse_if_forbidden(self) -> None:
+        """``TrainingForbidden`` with the reader's reason, where training is forbidden."""
+        if _FORBIDDEN:
+            raise TrainingForbidden(f"The {self.kind} run {self.folder} is not in the cache, and "
+                                    f"{_FORBIDDEN[-1].replace('<kind>', self.kind)}.")
+
     def run(self) -> Path:
         """Trains the experiment into a scratch folder, then moves it into the cache."""
-        if _FORBIDDEN:
-            raise TrainingForbidden(f"The {self.kind} run {self.folder} is not in the cache, and {_FORBIDDEN[-1]}.")
+        self.refuse_if_forbidden()
         entry = self.entry
         scratch = entry.scratch()
         print(

@@ -5,18 +5,19 @@ BenchMARL's one call that sees the built task and every config before any model.
 In order, before anything trains: the options (experiment, algorithm, the behaviours'
 fields, the settings nodes), a restored run's checkpoint, the algorithm against the task.
 Then every model config that holds the solo network
-(:class:`~benchmarl_mates.models.roles.SoloBackedConfig`) gets the task's solo network as
-``backbone`` if it has none (``solo.policy``/``solo.critic``: the user's own module), the
+(:class:`~benchmarl_mates.models.roles.SoloBackedConfig`) is built again as a new config
+(the composed one is never edited; the experiment gets the new ones) with the task's solo
+network as ``backbone`` if it has none (``solo.policy``/``solo.critic``: the user's own module), the
 solo view if it masks N_i, and the solo checkpoint if it loads one and has none:
 ``solo.checkpoint`` if given, else the solo phase's (trained now or reused from the cache),
 checked against this run. The random state is restored afterwards, so the models are
 initialised the same whether the solo phase trained or came from the cache. The
-expert-guided baselines' own inputs follow (PegMARL's demonstrations, as
-``experiment.demonstrations``; R2BC's expert). Every input the run built on (the checkpoints,
-an outside network) is written with its digest to ``<experiment folder>/prerequisites.json``
-(``prerequisites/record.py``); the checkpoints' paths are kept as ``experiment.prerequisites``;
-the task's metric callbacks are attached, and the check of the run folder's room
-(``prerequisites/room.py``).
+expert-guided baselines' own inputs follow (PegMARL's demonstrations; R2BC's expert). Every
+input the run built on (the checkpoints, an outside network) is written with its digest to
+``<experiment folder>/prerequisites.json`` (``prerequisites/record.py``); the checkpoints'
+paths and the demonstrations are handed to the algorithm's constructor
+(:class:`~benchmarl_mates.algorithms.common.Prepared`); the task's metric callbacks are
+attached, and the check of the run folder's room (``prerequisites/room.py``).
 """
 from __future__ import annotations
 
@@ -29,7 +30,7 @@ from hydra.core.hydra_config import HydraConfig
 
 from benchmarl.algorithms import algorithm_config_registry
 
-from benchmarl_mates.algorithms.common import MATES_CONFIGS, MatesAlgorithm
+from benchmarl_mates.algorithms.common import MATES_CONFIGS, MatesAlgorithm, Prepared
 from benchmarl_mates.algorithms.option_scope import check_scopes, RunFacts
 from benchmarl_mates.algorithms.pegmarl import PegMarl, PegMarlSettings
 from benchmarl_mates.algorithms.r2bc import R2bc, R2bcSettings
@@ -121,8 +122,24 @@ class PrerequisiteStep:
         self.description = self.algorithm.description
         self.prerequisites: Dict[str, str] = {}
         self.records: Dict[str, Dict] = {}
+        self.demonstrations = None
+        #: the actor's and the critic's configs as the run builds them: replaced, never edited
+        self.actor, self.critic = experiment.model_config, experiment.critic_model_config
 
-    def run(self) -> None:
+    def replace_model(self, config, **changes):
+        """``config`` (the actor's or the critic's, or both) replaced by a new config with
+        ``changes`` (and the role BenchMARL's ``Experiment`` gave it, which is no field);
+        returns it."""
+        new = dataclasses.replace(config, **changes)
+        new.is_critic = config.is_critic
+        if config is self.actor:
+            self.actor = new
+        if config is self.critic:
+            self.critic = new
+        return new
+
+    def run(self) -> Prepared:
+        """The step; returns what the algorithm's constructor is handed."""
         self.check_options()
         if self.solo_backed():  # a team of one: allowed (MATES on the counterpart itself), said
             for group, agents in self.experiment.group_map.items():
@@ -135,12 +152,13 @@ class PrerequisiteStep:
             self.check_plugin(name)
         self.prepare_models(name)
         self.prepare_own(name)
-        self.experiment.prerequisites = dict(self.prerequisites)
+        self.experiment.model_config, self.experiment.critic_model_config = self.actor, self.critic
         if not building_a_prerequisite():  # the job's run (a prerequisite's own is the cache's to check and keep)
             self.copy_hydra_record()
             self.attach_callbacks([RunFolderRoom()])
         if name in PROFILES:
             self.attach_callbacks(profile_of(name).callbacks())
+        return Prepared(dict(self.prerequisites), self.demonstrations)
 
     def check_options(self) -> None:
         for line in self.check_settings():
@@ -157,11 +175,11 @@ class PrerequisiteStep:
         for base in self.algorithm.__mro__:  # the behaviours' own fields
             for field_name, _, _, rule, optional in vars(base).get("config_fields", ()):
                 check_option(f"algorithm.{field_name}", getattr(self.config, field_name), rule, optional=optional)
-        for prefix, config in (("model", experiment.model_config), ("critic_model", experiment.critic_model_config)):
+        for prefix, config in (("model", self.actor), ("critic_model", self.critic)):
             if hasattr(config, "num_cells"):  # BenchMARL's MLP as a centralised critic
                 check_option(f"{prefix}.num_cells", config.num_cells, "widths", example="[256, 256]")
         self.solo = settings_from("solo", RunSettings, self.config.solo)
-        critic = experiment.critic_model_config
+        critic = self.critic
         if (self.solo.policy and not self.solo.critic and isinstance(critic, MatesFields) and not critic.random_backbone
                 and not critic.train_head and self.description.critic == SOLO_CRITIC):
             raise ValueError(f"solo.policy={self.solo.policy} without solo.critic: the critic is BenchMARL's MLP "
@@ -185,25 +203,25 @@ class PrerequisiteStep:
         """What a baseline needs beyond the solo network (none here)."""
 
     def solo_backed(self) -> List[SoloBackedConfig]:
-        configs = (self.experiment.model_config, self.experiment.critic_model_config)
-        return [c for c in configs if isinstance(c, SoloBackedConfig)]
+        return [c for c in (self.actor, self.critic) if isinstance(c, SoloBackedConfig)]
 
     def use_external_networks(self) -> None:
         """``solo.policy`` (and ``solo.critic``): the solo networks are the user's own modules
         (``models/external_network.py``); without ``solo.critic`` a solo-backed critic is
         BenchMARL's MLP, trained from scratch, said at set-up."""
-        actor, critic = self.experiment.model_config, self.experiment.critic_model_config
+        actor, critic = self.actor, self.critic
         if not isinstance(actor, SoloBackedConfig):
             raise ValueError(f"solo.policy={self.solo.policy}: the policy of this method ({type(actor).__name__}) "
                              "holds no solo network to take it; use a method that does (model=mates, mates_nh, solo, "
                              "solo_visible, finetune).")
-        actor.backbone = self.outside_network("solo.policy", self.solo.policy)
+        self.replace_model(actor, backbone=self.outside_network("solo.policy", self.solo.policy))
         if isinstance(critic, SoloBackedConfig):
             if self.solo.critic:
-                critic.backbone = self.outside_network("solo.critic", self.solo.critic)
+                self.replace_model(self.critic, backbone=self.outside_network("solo.critic", self.solo.critic))
                 return
-            # a new config: BenchMARL's MLP, at the learning rate the critic was given (critic_model.lr)
-            self.experiment.critic_model_config = dataclasses.replace(CriticMlpConfig.get_from_yaml(), lr=critic.lr)
+            # BenchMARL's MLP, at the learning rate the critic was given (critic_model.lr)
+            self.critic = dataclasses.replace(CriticMlpConfig.get_from_yaml(), lr=critic.lr)
+            self.critic.is_critic = critic.is_critic
             print(f"[benchmarl-mates] solo.policy={self.solo.policy} came without a critic (solo.critic unset): the "
                   "critic is BenchMARL's MLP (layers/mlp), trained from scratch at critic_model.lr="
                   f"{'experiment.lr' if critic.lr is None else critic.lr}", flush=True)
@@ -222,14 +240,13 @@ class PrerequisiteStep:
     def prepare_models(self, task: str) -> None:
         if self.solo.policy:
             self.use_external_networks()
-        backed = self.solo_backed()
-        critic = self.experiment.critic_model_config
         slots = self.description.critic_network.slots if self.description.critic_network else None
-        if slots is not None and isinstance(critic, SoloBackedConfig) and critic.q_slot is None:
-            critic.q_slot = 0  # the module is built from solo Q-network 0; the loss's fill writes every slot
-        for config in backed:
+        if slots is not None and isinstance(self.critic, SoloBackedConfig) and self.critic.q_slot is None:
+            self.replace_model(self.critic, q_slot=0)  # built from solo Q-network 0; the loss's fill writes every slot
+        for config in self.solo_backed():
             if config.backbone is None:
-                config.backbone = profile_of(task).solo_network()
+                self.replace_model(config, backbone=profile_of(task).solo_network())
+        backed, critic = self.solo_backed(), self.critic
         if (slots is not None and isinstance(critic, SoloBackedConfig) and critic.backbone.get("name") == EXTERNAL
                 and not hasattr(critic.associated_class(), "new_adapter")):  # MATES' slots get adapters of their own
             print(f"[benchmarl-mates] {critic.backbone['setting']}={critic.backbone['source']} is one Q-network: "
@@ -247,21 +264,21 @@ class PrerequisiteStep:
         if viewing:
             view = self.solo_view(task)
             for config in viewing:
-                config.solo_view = view
+                self.replace_model(config, solo_view=view)
+            loading = [c for c in self.solo_backed() if c.needs_solo_checkpoint()]
         if loading:
             narrower = all(c.widens_solo_inputs() for c in loading)
             # a checkpoint set on a model config (model.checkpoint=...) is checked like solo.checkpoint
             for config in loading:
                 if config.checkpoint is not None:
-                    setting = ("model.checkpoint" if config is self.experiment.model_config
-                               else "critic_model.checkpoint")
+                    setting = "model.checkpoint" if config is self.actor else "critic_model.checkpoint"
                     self.solo_checkpoint(task, narrower, given=config.checkpoint, given_as=setting)
                     self.write_record(setting, checkpoint_record(config.checkpoint))  # by content, as solo's
             unset = [c for c in loading if c.checkpoint is None]
             if unset:
                 checkpoint = self.solo_checkpoint(task, narrower)
                 for config in unset:
-                    config.checkpoint = checkpoint
+                    self.replace_model(config, checkpoint=checkpoint)
                 self.record_prerequisite("solo", checkpoint)
 
     def check_neighbours(self, task: str) -> None:
@@ -396,7 +413,7 @@ class PrerequisiteStep:
                 return config.backbone
             return profile_of(task).solo_network()
 
-        return network(self.experiment.model_config), network(self.experiment.critic_model_config)
+        return network(self.actor), network(self.critic)
 
     def solo_phase(self, task: str) -> PrerequisiteRun:
         experiment = self.experiment
@@ -438,7 +455,7 @@ class PegMarlStep(PrerequisiteStep):
             transitions=self.settings.demonstrations,
             deterministic=self.settings.deterministic_demonstrations,
         )
-        self.experiment.demonstrations = demonstrations.load()
+        self.demonstrations = demonstrations.load()
         self.record_prerequisite("solo", checkpoint)  # the policy the demonstrations came from
         self.write_record("demonstrations", {**file_record(demonstrations.path),
                                              "transitions": self.settings.demonstrations})
@@ -490,6 +507,7 @@ def step_class(config) -> Optional[type]:
                  if issubclass(algorithm, base)), None)
 
 
-def prepare(config, experiment) -> None:
-    """Runs the prerequisite step of ``config``'s algorithm for ``experiment``."""
-    step_class(config)(config, experiment).run()
+def prepare(config, experiment) -> Prepared:
+    """Runs the prerequisite step of ``config``'s algorithm for ``experiment``; returns what
+    its algorithm's constructor is handed."""
+    return step_class(config)(config, experiment).run()
