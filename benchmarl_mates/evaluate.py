@@ -45,7 +45,7 @@ from benchmarl_mates import arguments
 from benchmarl_mates.digests import ChangedInputError, check_content
 from benchmarl_mates.plan import given_options, plan_of, read_plan
 from benchmarl_mates.prerequisites.record import (
-    CHECKPOINT_KINDS, compare_inputs, DERIVED_RECORDS, GIVEN_CHECKPOINTS, PREREQUISITES_FILE, read_prerequisites,
+    CHECKPOINT_KINDS, compare_inputs, GIVEN_CHECKPOINTS, MADE_BY_THE_RUN, PREREQUISITES_FILE, read_prerequisites,
 )
 from benchmarl_mates.prerequisites.run import algorithm_name, training_forbidden, TrainingForbidden
 from benchmarl_mates.atomic_write import write_text_atomically
@@ -176,7 +176,7 @@ def run_overrides(folder: Path) -> Tuple[List[str], str]:
     overrides = [o for o in OmegaConf.load(recorded / "overrides.yaml") if not _REPLACED.match(o)]
     hydra = OmegaConf.load(recorded / "hydra.yaml").hydra
     config_name = hydra.job.config_name
-    read_plan(recorded.parent, OmegaConf.select(hydra, "runtime.choices.model"))  # where it wrote one, it must read
+    read_plan(recorded.parent, OmegaConf.select(hydra, "runtime.choices.model"), folder)  # where it wrote one, it must read
     # a run launched on its config's default algorithm or task: named as it composed them
     overrides += [f"{group}={hydra.runtime.choices[group]}" for group in ("algorithm", "task")
                   if not any(o.startswith(f"{group}=") for o in overrides)]
@@ -191,7 +191,7 @@ def run_overrides(folder: Path) -> Tuple[List[str], str]:
                               fix[0].upper() + fix[1:] + ".")
             load_checkpoint(record["path"], fix=fix)
             overrides = [o for o in overrides if given_options([o])[0] != setting] + [path_override(setting, record["path"])]
-        elif name not in DERIVED_RECORDS:  # an outside network, by the setting that gave it: its source as recorded
+        elif name not in MADE_BY_THE_RUN:  # an outside network, by the setting that gave it: its source as recorded
             overrides = [o for o in overrides if not o.lstrip("+").startswith(f"{name}=")] + [path_override(name, record["source"])]
     # the rebuild reads the recorded checkpoints: what only the solo phase read (solo.select, ...) its plan reads no more
     try:

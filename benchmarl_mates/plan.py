@@ -36,11 +36,11 @@ from benchmarl_mates.losses import DESCRIPTIONS, NO_CRITIC, SOLO_CRITIC
 from benchmarl_mates.methods import label_of, METHODS
 from benchmarl_mates.models.roles import SoloBackedConfig
 from benchmarl_mates.models.solo_network import model_config_from_dict
+from benchmarl_mates.digests import file_sha256
+from benchmarl_mates.prerequisites.record import PLAN_FILE, PLAN_RECORD, PREREQUISITES_FILE, read_prerequisites
 from benchmarl_mates.prerequisites.step import step_class
 from benchmarl_mates.tasks.registry import PROFILES, profile_of
 
-#: the plan's file, beside the run's Hydra record (``.hydra``) in the job's output folder
-PLAN_FILE = "plan.json"
 #: solo.* entries that only a solo phase reads (the multi-agent run never does)
 SOLO_PHASE = ("select", "experiment", "algorithm", "retrain", "cache_dir")
 #: the top-level nodes whose options are about the job, not what the run learns
@@ -135,13 +135,24 @@ def write_plan(plan: RunPlan, folder: str | Path) -> Path:
     return path
 
 
-def read_plan(folder: str | Path, model: Optional[str] = None) -> Optional[RecordedPlan]:
+def read_plan(folder: str | Path, model: Optional[str] = None,
+              experiment: Optional[str | Path] = None) -> Optional[RecordedPlan]:
     """The plan a run recorded in ``folder`` (``None``: a run from before plans were written,
-    whose plan its readers build again); a file that cannot be read, or that names another
-    method than ``model=<model>`` its ``.hydra`` record composed, is named with the fix."""
+    whose plan its readers build again). Refused, naming the file and the fix: one whose
+    sha256 is not the one its run recorded (``experiment``: the run's experiment folder, whose
+    ``prerequisites.json`` holds it), gone where it was recorded, that cannot be read, or that
+    names another method than ``model=<model>`` its ``.hydra`` record composed."""
     path = Path(folder) / PLAN_FILE
+    recorded_digest = read_prerequisites(experiment).get(PLAN_RECORD, {}).get("sha256") if experiment else None
     if not path.is_file():
+        if recorded_digest is not None:
+            raise ValueError(f"{path} is gone, but the run recorded it ({Path(experiment) / PREREQUISITES_FILE}): "
+                             "restore it (what the run read is decided there), or train the run again.")
         return None
+    if recorded_digest is not None and file_sha256(path) != recorded_digest:
+        raise ValueError(f"{path} is not the plan its run wrote (sha256 {recorded_digest[:12]}... in "
+                         f"{Path(experiment) / PREREQUISITES_FILE}): it was changed since; restore it, or train the run "
+                         "again.")
     fix = "it was cut or changed by hand; restore it, or delete it to have the plan built again from the run's .hydra"
     try:
         record = json.loads(path.read_text())

@@ -410,7 +410,10 @@ def test_the_evaluator_refuses_to_evaluate_an_untrained_method_from_its_override
 
 def test_a_run_saved_outside_its_hydra_folder_can_be_evaluated(tmp_path):
     """``experiment.save_folder=<elsewhere>``: the evaluator found no .hydra above the run and
-    said it was not started through Hydra. The run's folder now holds a copy of it."""
+    said it was not started through Hydra. The run's folder now holds a copy of it and of its
+    plan, whose digest the run recorded: an edited or deleted plan is refused."""
+    import hashlib
+    import json
     import subprocess
     import sys
 
@@ -424,8 +427,20 @@ def test_a_run_saved_outside_its_hydra_folder_can_be_evaluated(tmp_path):
     assert (folder / ".hydra" / "overrides.yaml").is_file() and (folder / "plan.json").is_file()
     overrides, config_name = run_overrides(latest_checkpoint(folder).parent.parent)
     assert config_name == "config" and "model=mates" in overrides
-    (folder / "plan.json").write_text('{"label": "MATES", "opt')  # the evaluator reads the plan it rebuilds from
-    with pytest.raises(ValueError, match=r"plan.json cannot be read \(JSONDecodeError"):
+    # the run records its job's plan by digest; the copy beside it is the same file
+    (experiment,) = [p.parent for p in folder.rglob("prerequisites.json")]
+    record = json.loads((experiment / "prerequisites.json").read_text())["plan"]
+    assert record["path"] == str((tmp_path / "job" / "plan.json").resolve())
+    assert record["sha256"] == hashlib.sha256((folder / "plan.json").read_bytes()).hexdigest()
+    # a plan edited so that it still reads (the same method, an option's verdict flipped) is no longer the run's
+    plan = json.loads((folder / "plan.json").read_text())
+    plan["options"]["model"]["unread"] = "edited"
+    (folder / "plan.json").write_text(json.dumps(plan))
+    with pytest.raises(ValueError, match=r"plan.json is not the plan its run wrote \(sha256 [0-9a-f]{12}\.\.\. in .*"
+                                         r"prerequisites.json\): it was changed since; restore it"):
+        run_overrides(latest_checkpoint(folder).parent.parent)
+    (folder / "plan.json").unlink()
+    with pytest.raises(ValueError, match=r"plan.json is gone, but the run recorded it"):
         run_overrides(latest_checkpoint(folder).parent.parent)
 
 

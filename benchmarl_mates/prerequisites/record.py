@@ -8,7 +8,8 @@ inspection) compares before it reuses.
      "model.checkpoint": {"path": ..., "sha256": ..., "frames": ...},    # one given on a model config
      "solo.policy": {"source": <absolute file>, "path": ..., "sha256": ...},   # a TorchScript file
      "solo.critic": {"source": <package.module:function>, "state_sha256": <hex>},  # a factory
-     "demonstrations": {"path": ..., "sha256": ..., "transitions": <n>}}  # PegMARL's, of the solo checkpoint
+     "demonstrations": {"path": ..., "sha256": ..., "transitions": <n>},  # PegMARL's, of the solo checkpoint
+     "plan": {"path": <the job's plan.json>, "sha256": ...}}  # what the run read (plan.py), as its job wrote it
 
 A file written before inputs had digests holds ``{kind: path}``; it is read as records
 without digests, which :func:`compare_inputs` refuses (one rule with ``run.json``'s).
@@ -31,6 +32,12 @@ CHECKPOINT_KINDS = ("solo", "expert")
 GIVEN_CHECKPOINTS = ("model.checkpoint", "critic_model.checkpoint")
 #: files made from the recorded checkpoints (no setting gives them): recorded by path and sha256
 DERIVED_RECORDS = ("demonstrations",)
+#: the plan's file (``plan.py``), written by the job beside its ``.hydra`` record
+PLAN_FILE = "plan.json"
+#: the run's own plan, by its digest: no input, so no rebuild takes it; its readers compare it (``plan.read_plan``)
+PLAN_RECORD = "plan"
+#: records no setting gives (the run made them): never passed back to a rebuild as a setting
+MADE_BY_THE_RUN = (*DERIVED_RECORDS, PLAN_RECORD)
 #: the fields of a record that are text where present (a checkpoint's ``path``, a network's ``source``, required)
 RECORD_TEXT = frozenset({"path", "source", "sha256", "state_sha256"})
 
@@ -74,7 +81,7 @@ def read_prerequisites(folder: str | Path) -> Dict[str, Dict]:
     for name, record in records.items():
         if not isinstance(record, dict):
             raise unreadable(f"{name}: {record!r} is not a record")
-        needed = "path" if name in CHECKPOINT_KINDS + GIVEN_CHECKPOINTS + DERIVED_RECORDS else "source"
+        needed = "path" if name in CHECKPOINT_KINDS + GIVEN_CHECKPOINTS + MADE_BY_THE_RUN else "source"
         for field in sorted({needed} | (RECORD_TEXT & set(record))):
             if not isinstance(record.get(field), str):
                 raise unreadable(f"{name}: its {field} is {record.get(field)!r}, not text")
@@ -87,7 +94,9 @@ def read_prerequisites(folder: str | Path) -> Dict[str, Dict]:
 def compare_inputs(recorded: Dict[str, Dict], rebuilt: Dict[str, Dict], where: str, fix: str) -> None:
     """Refuses a rebuilt run whose inputs are not the recorded ones (``where``: the record's
     file): the same entries, each with the same digests; an entry without one is refused, as
-    a cache record without one is (``digests.missing_digest``)."""
+    a cache record without one is (``digests.missing_digest``). The run's own plan is no
+    input: its readers compare it (``plan.read_plan``)."""
+    recorded, rebuilt = ({k: v for k, v in records.items() if k != PLAN_RECORD} for records in (recorded, rebuilt))
     if set(rebuilt) - set(recorded) == set(DERIVED_RECORDS) and set(recorded) < set(rebuilt):
         # derived from the recorded solo checkpoint (by its sha256), which is compared below
         print(f"[benchmarl-mates] {where} was written before demonstrations were recorded: they are the recorded solo "

@@ -45,7 +45,8 @@ from benchmarl_mates.digests import ChangedInputError, file_record
 from benchmarl_mates.prerequisites.demonstrations import Demonstrations
 from benchmarl_mates.prerequisites.room import RunFolderRoom
 from benchmarl_mates.prerequisites.record import (
-    checkpoint_record, outside_network_record, PREREQUISITES_FILE, read_prerequisites, write_prerequisites,
+    checkpoint_record, outside_network_record, PLAN_FILE, PLAN_RECORD, PREREQUISITES_FILE, read_prerequisites,
+    write_prerequisites,
 )
 from benchmarl_mates.prerequisites.run import (
     algorithm_fields, algorithm_name, building_a_prerequisite, check_run_configs, PrerequisiteRun, read_record,
@@ -154,6 +155,7 @@ class PrerequisiteStep:
         self.prepare_own(name)
         self.experiment.model_config, self.experiment.critic_model_config = self.actor, self.critic
         if not building_a_prerequisite():  # the job's run (a prerequisite's own is the cache's to check and keep)
+            self.record_plan()
             self.copy_hydra_record()
             self.attach_callbacks([RunFolderRoom()])
         if name in PROFILES:
@@ -329,6 +331,16 @@ class PrerequisiteStep:
             view = read_solo_view(experiment.task, group, key, shape, experiment.continuous_actions)
         return {"key": key, **view}
 
+    def record_plan(self) -> None:
+        """Under Hydra, the job's ``plan.json`` (what the run reads, written by the job's check)
+        recorded by its digest, so that its readers refuse one changed since. A restored run
+        keeps the plan it was trained by (its job's new plan names the restore)."""
+        if not HydraConfig.initialized() or self.experiment.config.restore_file is not None:
+            return
+        plan = Path(HydraConfig.get().runtime.output_dir) / PLAN_FILE
+        if plan.is_file():
+            self.write_record(PLAN_RECORD, file_record(plan))
+
     def copy_hydra_record(self) -> None:
         """Under Hydra, a run whose folder is not inside the job's output folder
         (``experiment.save_folder=<elsewhere>``) gets a copy of the job's ``.hydra`` record and
@@ -342,8 +354,8 @@ class PrerequisiteStep:
         if output == folder or output in folder.parents or hydra.output_subdir is None:
             return
         shutil.copytree(output / hydra.output_subdir, folder / ".hydra", dirs_exist_ok=True)
-        if (output / "plan.json").is_file():
-            shutil.copyfile(output / "plan.json", folder / "plan.json")
+        if (output / PLAN_FILE).is_file():
+            shutil.copyfile(output / PLAN_FILE, folder / PLAN_FILE)
 
     def record_prerequisite(self, kind: str, checkpoint: str) -> None:
         """Records the ``kind`` checkpoint (its path, digest and frames, and whether it is a

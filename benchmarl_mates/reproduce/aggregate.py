@@ -70,6 +70,10 @@ class Run:
     def __init__(self, folder: Path):
         self.folder = folder
         self.status = read_status(folder)
+        # a run committed by reproduce/lane.sh carries its experiment's json files and the
+        # record of its solo phase (committed.json); a run folder on disk points at them
+        self.committed = _read_json(folder / COMMITTED_FILE)
+        self.experiment = folder / "experiment" if self.committed else Path(self.status["experiment"])
         given = list(OmegaConf.load(folder / ".hydra" / "overrides.yaml"))
         overrides = dict(o.lstrip("+").split("=", 1) for o in given)
         # what the run composed, also where the config's defaults chose it (IPPO, Navigation)
@@ -80,7 +84,7 @@ class Run:
         config = OmegaConf.load(folder / ".hydra" / "config.yaml")
         #: what the run read (its plan.json; a run from before plans were written: its overrides composed again)
         app = OmegaConf.select(hydra, "job.config_name") or ("reproduce" if "scale" in overrides else "config")
-        plan = read_plan(folder, choices["model"]) or plan_of(compose_config(given, app), check=False)
+        plan = read_plan(folder, choices["model"], self.experiment) or plan_of(compose_config(given, app), check=False)
         self.base_method = plan.label
         self.adapter_start = [overrides["model.adapter_init"]] if "model.adapter_init" in overrides else []
         #: settings beyond the run's cell, budget, method, adapter start and seed that the run read, with the
@@ -102,10 +106,6 @@ class Run:
         self.task_settings = {k: _value(config, k, overrides[k]) for k in sorted(overrides) if k.startswith("task.")}
         self.config = config
         self.settings_named = ""
-        # a run committed by reproduce/lane.sh carries its experiment's json files and the
-        # record of its solo phase (committed.json); a run folder on disk points at them
-        self.committed = _read_json(folder / COMMITTED_FILE)
-        self.experiment = folder / "experiment" if self.committed else Path(self.status["experiment"])
 
     @property
     def method(self) -> str:
