@@ -10,23 +10,29 @@ that fixes it, and the command exits 1 after the first one. Random actions, envi
 torch seeded 0 (two checks print the same), two environments, one episode each (at most
 ``tasks.neighbours.MAX_CHECK_STEPS`` steps): seconds. The run's own option checks run first.
 The same mask, counterpart and metric checks run before any training of a plugin's task
-(``prerequisites/step.py``).
+(``prerequisites/step.py``). Last, the run is built as ``benchmarl.run`` builds it, with
+training off (in a scratch folder): every input it reads (``solo.checkpoint``,
+``model.checkpoint``, ``solo.policy``, the cached solo phase...) gets the checks a run gives
+it, in the same words; a prerequisite not yet in the cache is said, not trained.
 """
 from __future__ import annotations
 
 import sys
+import tempfile
 from typing import List, Optional, Sequence
 
 import torch
 from hydra.errors import ConfigCompositionException
-from omegaconf import OmegaConf
+from omegaconf import open_dict, OmegaConf
 
 from benchmarl.environments import task_config_registry
+from benchmarl.hydra_config import load_experiment_from_hydra
 
 from benchmarl_mates.compose import compose_config
 from benchmarl_mates.hydra_callbacks import check_job_task
 from benchmarl_mates.models.solo_network import model_config_from_dict
 from benchmarl_mates.option_checks import check_algorithm, check_experiment, trained_frames
+from benchmarl_mates.prerequisites.run import training_forbidden, TrainingForbidden
 from benchmarl_mates.tasks.counterpart import check_counterpart
 from benchmarl_mates.tasks.metrics import random_episode_metrics
 from benchmarl_mates.tasks.neighbours import (
@@ -145,6 +151,27 @@ def run_checks(overrides: Sequence[str]) -> None:
     shown = ", ".join(f"{k}={v:.4g}" for k, v in metrics.items())
     _say(f"metrics (TaskProfile.episode_metrics) of random-action episodes: {shown}; headline "
          f"'{profile.headline}': ok")
+    check_build(config)
+
+
+def check_build(config) -> None:
+    """The run of the job ``config``, built as ``benchmarl.run`` builds it with training off,
+    in a scratch folder; a prerequisite not in the cache is said (a run trains it first), any
+    refusal of a run is :class:`CheckFailed` in its words."""
+    with tempfile.TemporaryDirectory(prefix="mates_check_") as scratch:
+        with open_dict(config):
+            config.experiment.save_folder, config.experiment.loggers = scratch, []
+        try:
+            with training_forbidden("the check trains nothing: a run of these overrides trains it first, after "
+                                    "which the check builds the whole run"):
+                experiment = load_experiment_from_hydra(config, task_name=config.hydra.runtime.choices.task)
+        except TrainingForbidden as missing:
+            _say(f"note: {missing}")
+            return
+        except (ValueError, OSError) as error:
+            raise CheckFailed(str(error).splitlines()[0]) from None
+        experiment.close()
+    _say("the run, built as benchmarl.run builds it (nothing trained): ok")
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:

@@ -1568,3 +1568,48 @@ def test_the_check_refuses_each_bad_override_as_a_run_does(case, capsys):
     assert check.main([*task, "experiment=ci", *overrides]) == 1
     problem = capsys.readouterr().err.strip().splitlines()[-1]
     assert problem.startswith("[check] problem: ") and re.search(message, problem), problem
+
+
+def _bad_input(tmp_path, case):
+    """An input file a run refuses by what it holds: ``(override, the start of the sentence)``."""
+    import pickle
+
+    path = tmp_path / f"{case}.pt"
+    if case == "foreign":
+        torch.save({"weights": torch.zeros(3)}, path)
+    elif case == "would_run_code":
+        class Payload:
+            def __reduce__(self):
+                return (open, (str(tmp_path / "pwned"), "w"))
+
+        path.write_bytes(pickle.dumps({"loss_agents": Payload()}))
+    elif case == "another_observation_size":
+        path = solo_run(tmp_path, cache=tmp_path / "other", n_lidar_rays=8).checkpoint()
+    return f"solo.checkpoint={path}"
+
+
+@pytest.mark.parametrize("case", ["missing", "foreign", "would_run_code", "another_observation_size"])
+def test_the_check_refuses_each_bad_input_file_as_a_run_does_in_its_sentence(tmp_path, case, capsys):
+    """The check builds the run with training off, so a file a run refuses by its content is
+    refused by the check too, in the run's own sentence (it printed "all checks passed")."""
+    from benchmarl_mates import check
+
+    given = _bad_input(tmp_path, case)
+    with pytest.raises(CheckpointError) as refused:
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", given))
+    capsys.readouterr()
+    assert check.main(["task=vmas/navigation", "experiment=ci", given]) == 1
+    problem = capsys.readouterr().err.strip().splitlines()[-1]
+    assert problem == f"[check] problem: {str(refused.value).splitlines()[0]}"
+    assert not (tmp_path / "pwned").exists()
+
+
+def test_the_check_says_a_solo_phase_a_run_would_train_and_trains_nothing(tmp_path, capsys):
+    from benchmarl_mates import check
+
+    cache = tmp_path / "empty_cache"
+    assert check.main(["task=vmas/navigation", "experiment=ci", f"solo.cache_dir={cache}"]) == 0
+    out = capsys.readouterr().out
+    assert "[check] note: The solo run " in out and ("is not in the cache, and the check trains nothing: a run of these "
+                                                     "overrides trains it first") in out
+    assert "[check] all checks passed" in out and not cache.exists()
