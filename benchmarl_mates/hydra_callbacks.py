@@ -21,6 +21,7 @@ from benchmarl_mates.option_checks import check_option
 from benchmarl_mates.plan import plan_of, RunPlan, write_plan
 from benchmarl_mates.prerequisites.step import check_restore_file
 from benchmarl_mates.tasks.registry import check_task_config
+from benchmarl_mates.videos import video_problem, wandb_login_problem
 
 
 def check_job_task(config: DictConfig) -> RunPlan:
@@ -53,18 +54,23 @@ def check_job_task(config: DictConfig) -> RunPlan:
 
 def check_runs_here(experiment: DictConfig) -> None:
     """Refuses, before anything trains, an experiment this environment would stop at its
-    first evaluation or logger: BenchMARL's default ``loggers: [csv, wandb]`` without wandb,
-    ``render: true`` where torchvision has no ``io.write_video`` (0.29, as constraints.txt pins)."""
+    first evaluation or logger: BenchMARL's default ``loggers: [csv, wandb]`` without wandb, or
+    with wandb online and no login,
+    ``render: true`` with a logger that cannot write the evaluation video here (``videos.py``)."""
     fix = "or experiment=mates, this package's runnable defaults"
     if "wandb" in list(experiment.get("loggers") or []) and importlib.util.find_spec("wandb") is None:
         raise ValueError(f"experiment.loggers={list(experiment.loggers)}: wandb is not installed, so BenchMARL's logger "
                          f"stops the run: set experiment.loggers=[csv] (or pip install wandb), {fix}.")
-    if experiment.get("render") and experiment.get("evaluation") and list(experiment.get("loggers") or []):
-        import torchvision.io
-
-        if not hasattr(torchvision.io, "write_video"):
-            raise ValueError(f"experiment.render=true: torchvision {torchvision.__version__} has no io.write_video, which "
-                             f"BenchMARL's video logging calls at the first evaluation: set experiment.render=false, {fix}.")
+    if "wandb" in list(experiment.get("loggers") or []):
+        problem = wandb_login_problem(bool((experiment.get("wandb_extra_kwargs") or {}).get("offline")))
+        if problem:
+            raise ValueError(f"experiment.loggers={list(experiment.loggers)}: {problem}, {fix}.")
+    if experiment.get("render") and experiment.get("evaluation"):
+        loggers = list(experiment.get("loggers") or [])
+        for logger in loggers:
+            problem = video_problem(logger)
+            if problem:
+                raise ValueError(f"experiment.render=true with experiment.loggers={loggers}: {problem}.")
 
 
 #: what a restored run must share with the run it continues (BenchMARL continues it in that run's folder)

@@ -1476,8 +1476,9 @@ def test_the_evaluator_names_a_run_folder_missing_its_hydra_files(tmp_path):
 @pytest.mark.parametrize("extra,message,cannot", [
     ([], r"experiment.loggers=\['csv', 'wandb'\]: wandb is not installed, so BenchMARL's logger stops the run: set "
          r"experiment.loggers=\[csv\] .*or experiment=mates", lambda: __import__("importlib").util.find_spec("wandb") is None),
-    (["experiment.loggers=[csv]"], r"experiment.render=true: torchvision .* has no io.write_video, which BenchMARL's video "
-                                   r"logging calls at the first evaluation: set experiment.render=false, or experiment=mates",
+    (["experiment.loggers=[csv]"], r"experiment.render=true with experiment.loggers=\['csv'\]: the csv logger writes its "
+                                   r"video through torchvision.io.write_video, .*else experiment.render=false, or "
+                                   r"experiment=mates",
      lambda: not hasattr(__import__("torchvision.io").io, "write_video")),
 ])
 def test_benchmarls_own_defaults_that_cannot_run_here_are_refused_before_training(tmp_path, untouched, extra, message, cannot):
