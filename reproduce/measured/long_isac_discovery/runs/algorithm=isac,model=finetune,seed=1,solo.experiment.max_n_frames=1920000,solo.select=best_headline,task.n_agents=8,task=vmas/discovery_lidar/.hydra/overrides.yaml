@@ -1,0 +1,12 @@
+- scale=long
+- reproduce.figure=fig3
+- algorithm=isac
+- task=vmas/discovery_lidar
+- task.n_agents=8
+- reproduce.team_sizes=[1,2,4,8,12,16]
+- solo.select=best_headline
+- solo.experiment.max_n_frames=1920000
+- model=finetune
+- seed=1
+- reproduce.out=/work/lane/out
+- reproduce.threads=1
