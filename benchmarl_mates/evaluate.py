@@ -225,6 +225,12 @@ def rebuilt_run(overrides: List[str], config_name: str, checkpoint: Path) -> Exp
     return experiment
 
 
+#: what the readers (the evaluator, the inspection) refuse a run or its records with, in one
+#: line: the package's refusals (a bad option of --overrides among them) and Hydra's
+REFUSALS = (PlacementError, ChangedInputError, CheckpointError, TrainingForbidden, ValueError, OSError,
+            ConfigCompositionException)
+
+
 class UntrainedPolicyError(ValueError):
     """``--overrides`` names a method that trains: its policy, built afresh, is untrained."""
 
@@ -408,9 +414,7 @@ def main(argv: Optional[Sequence[str]] = None) -> None:
     try:
         results = evaluate_team_sizes(overrides, checkpoint, sizes, args.episodes, args.seed, args.device,
                                       config_name, finished=write)
-    # the package's refusals (a bad option of --overrides among them) and Hydra's: one line
-    except (PlacementError, ChangedInputError, CheckpointError, TrainingForbidden, ValueError, OSError,
-            ConfigCompositionException) as error:
+    except REFUSALS as error:
         parser.error(str(error).splitlines()[0])
     headline = results["headline"]
     for size, row in results["metrics"].items():

@@ -21,7 +21,7 @@ from benchmarl_mates.option_checks import check_option
 from benchmarl_mates.plan import plan_of, RunPlan, write_plan
 from benchmarl_mates.prerequisites.step import check_restore_file
 from benchmarl_mates.tasks.registry import check_task_config
-from benchmarl_mates.videos import video_problem, wandb_login_problem
+from benchmarl_mates.videos import logger_problem, render_problem, video_problem, wandb_login_problem
 
 
 def check_job_task(config: DictConfig) -> RunPlan:
@@ -35,7 +35,7 @@ def check_job_task(config: DictConfig) -> RunPlan:
         check_algorithm_task(choices.algorithm, choices.task)
     check_task_config(choices.task, OmegaConf.to_container(config.task, resolve=True))
     check_save_folder(config.experiment.get("save_folder"))
-    check_runs_here(config.experiment)
+    check_runs_here(config.experiment, choices.task, OmegaConf.to_container(config.task, resolve=True))
     for node in ("model", "critic_model"):
         if node in config:
             check_class_names(node, config[node])
@@ -52,21 +52,26 @@ def check_job_task(config: DictConfig) -> RunPlan:
     return plan
 
 
-def check_runs_here(experiment: DictConfig) -> None:
-    """Refuses, before anything trains, an experiment this environment would stop at its
-    first evaluation or logger: BenchMARL's default ``loggers: [csv, wandb]`` without wandb, or
-    with wandb online and no login,
-    ``render: true`` with a logger that cannot write the evaluation video here (``videos.py``)."""
+def check_runs_here(experiment: DictConfig, task: str, task_config: dict) -> None:
+    """Refuses, before anything trains, an experiment this environment would stop at a logger's
+    set-up or its first evaluation, or whose rendering writes nothing (``videos.py``): a logger
+    whose library is not installed (BenchMARL's default ``[csv, wandb]`` without wandb), wandb
+    online with no login, ``render: true`` on a task without a render or with a logger that
+    cannot write the evaluation video here."""
     fix = "or experiment=mates, this package's runnable defaults"
-    if "wandb" in list(experiment.get("loggers") or []) and importlib.util.find_spec("wandb") is None:
-        raise ValueError(f"experiment.loggers={list(experiment.loggers)}: wandb is not installed, so BenchMARL's logger "
-                         f"stops the run: set experiment.loggers=[csv] (or pip install wandb), {fix}.")
-    if "wandb" in list(experiment.get("loggers") or []):
+    loggers = list(experiment.get("loggers") or [])
+    for logger in loggers:
+        problem = logger_problem(logger)
+        if problem:
+            raise ValueError(f"experiment.loggers={loggers}: {problem} (experiment.loggers=[csv]), {fix}.")
+    if "wandb" in loggers:
         problem = wandb_login_problem(bool((experiment.get("wandb_extra_kwargs") or {}).get("offline")))
         if problem:
-            raise ValueError(f"experiment.loggers={list(experiment.loggers)}: {problem}, {fix}.")
+            raise ValueError(f"experiment.loggers={loggers}: {problem}, {fix}.")
     if experiment.get("render") and experiment.get("evaluation"):
-        loggers = list(experiment.get("loggers") or [])
+        problem = render_problem(task, task_config)
+        if problem:
+            raise ValueError(f"experiment.render=true: {problem}: set experiment.render=false.")
         for logger in loggers:
             problem = video_problem(logger)
             if problem:

@@ -35,7 +35,9 @@ from torchrl.envs.utils import ExplorationType, set_exploration_type
 from benchmarl.experiment import Experiment
 
 from benchmarl_mates import arguments
-from benchmarl_mates.evaluate import latest_checkpoint, on_device, rebuilt_run, run_overrides, training_team_size
+from benchmarl_mates.evaluate import (
+    latest_checkpoint, on_device, REFUSALS, rebuilt_run, run_overrides, training_team_size,
+)
 from benchmarl_mates.intervals import mean_ci95
 from benchmarl_mates.models.mates import Mates
 from benchmarl_mates.models.roles import role_models
@@ -237,7 +239,10 @@ def main(argv: Optional[Sequence[str]] = None) -> None:
     except (FileNotFoundError, ValueError) as error:
         parser.error(f"argument source: {error}")
     print(f"inspecting {checkpoint}", flush=True)
-    experiment = rebuild(checkpoint, args.n_agents, args.device)
+    try:
+        experiment = rebuild(checkpoint, args.n_agents, args.device)
+    except REFUSALS as error:
+        parser.error(str(error).splitlines()[0])
     if profile_of(task_name(experiment.task)).inspection is None:
         parser.error(f"{task_name(experiment.task)}'s profile has no inspection (TaskProfile.inspection): nothing to read N_i by")
     actor_adapter(experiment)  # refuses a run without one before anything is rolled out

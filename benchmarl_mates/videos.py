@@ -23,6 +23,35 @@ VIDEO_EXTRA = "pip install -c constraints.txt 'benchmarl-mates[video]'"
 OFFLINE_WANDB = "experiment.loggers=[wandb] +experiment.wandb_extra_kwargs.offline=true"
 
 
+#: BenchMARL's loggers -> the library each imports when the run sets it up
+LOGGER_LIBRARIES = {"wandb": "wandb", "tensorboard": "tensorboard", "mlflow": "mlflow"}
+
+
+def logger_problem(logger: str) -> Optional[str]:
+    """Why BenchMARL's ``logger`` would stop the run at its set-up here (its library is not
+    installed), with the fix; ``None`` where it can start."""
+    library = LOGGER_LIBRARIES.get(logger)
+    if library is None or _installed(library):
+        return None
+    return f"{logger} is not installed, so BenchMARL's logger stops the run: pip install {library}, or drop it"
+
+
+def render_problem(task_name: str, task_config: dict) -> Optional[str]:
+    """Why ``experiment.render=true`` writes no video on this task (its BenchMARL task says it
+    has no render, ``Task.has_render``, and BenchMARL then skips rendering without a word);
+    ``None`` where it renders, or where the task asks its environment (not known before one is built)."""
+    from benchmarl.environments import task_config_registry
+
+    task = task_config_registry.get(task_name)
+    if task is None:
+        return None
+    try:
+        renders = task.get_task(task_config).has_render(None)
+    except Exception:  # a task that asks its environment: BenchMARL's own say at the first evaluation
+        return None
+    return None if renders else f"{task_name} has no render (its Task.has_render is False), so no video is written"
+
+
 def wandb_login_problem(offline: bool) -> Optional[str]:
     """Why BenchMARL's wandb logger would stop at its start (online, with no login to use:
     no ``WANDB_API_KEY``, no ``~/.netrc`` entry for api.wandb.ai, ``WANDB_MODE`` not offline),

@@ -125,6 +125,7 @@ def test_a_torchscript_policy_runs_frozen_with_a_critic_trained_from_scratch(tmp
                                              r"but here BenchMARL's network gives \[1, 4\] \(a loc and a scale parameter per action"),
     ("solo.policy=outside_policies:nowhere", r"solo.policy=outside_policies:nowhere: AttributeError: .*package.module:function"),
     ("solo.policy=/nowhere/actor.pt", r"solo.policy=/nowhere/actor.pt: no such file; give a TorchScript file"),
+    ("solo.policy=/tmp", r"solo.policy=/tmp: a folder, not a file; give a TorchScript file"),
     ("solo.critic=outside_policies:critic", r"solo.critic=outside_policies:critic without solo.policy"),
 ])
 def test_an_outside_policy_that_cannot_serve_is_refused_with_its_setting(tmp_path, outside, monkeypatch, setting, message):

@@ -408,7 +408,7 @@ def test_the_evaluator_refuses_to_evaluate_an_untrained_method_from_its_override
     assert "solo.select must be one of" in err.strip().splitlines()[-1] and "Traceback" not in err
 
 
-def test_a_run_saved_outside_its_hydra_folder_can_be_evaluated(tmp_path):
+def test_a_run_saved_outside_its_hydra_folder_can_be_evaluated(tmp_path, capsys):
     """``experiment.save_folder=<elsewhere>``: the evaluator found no .hydra above the run and
     said it was not started through Hydra. The run's folder now holds a copy of it and of its
     plan, whose digest the run recorded: an edited or deleted plan is refused."""
@@ -417,6 +417,7 @@ def test_a_run_saved_outside_its_hydra_folder_can_be_evaluated(tmp_path):
     import subprocess
     import sys
 
+    from benchmarl_mates import inspection
     from benchmarl_mates.evaluate import latest_checkpoint, run_overrides
 
     (tmp_path / "out").mkdir()
@@ -439,6 +440,11 @@ def test_a_run_saved_outside_its_hydra_folder_can_be_evaluated(tmp_path):
     with pytest.raises(ValueError, match=r"plan.json is not the plan its run wrote \(sha256 [0-9a-f]{12}\.\.\. in .*"
                                          r"prerequisites.json\): it was changed since; restore it"):
         run_overrides(latest_checkpoint(folder).parent.parent)
+    capsys.readouterr()
+    with pytest.raises(SystemExit):  # the inspection refuses it in one line too (it ended in a traceback)
+        inspection.main([str(latest_checkpoint(folder).parent.parent), "--episodes", "1"])
+    err = capsys.readouterr().err
+    assert "plan.json is not the plan its run wrote" in err.strip().splitlines()[-1] and "Traceback" not in err
     (folder / "plan.json").unlink()
     with pytest.raises(ValueError, match=r"plan.json is gone, but the run recorded it"):
         run_overrides(latest_checkpoint(folder).parent.parent)

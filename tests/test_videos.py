@@ -1,6 +1,7 @@
 """Evaluation videos (``experiment.render=true``): where a logger's video path works in this
 environment it writes a playable video of an evaluation episode; where it cannot, the run is
 refused before training with the way to videos here (``benchmarl_mates/videos.py``)."""
+import re
 import subprocess
 import sys
 
@@ -96,3 +97,33 @@ def test_the_csv_loggers_videos_come_back_on_the_releases_readme_names():
     done = subprocess.run(["bash", str(script)], capture_output=True, text=True, timeout=3600)
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     assert "csv logger: " in done.stdout and " video(s) written" in done.stdout
+
+
+def test_rendering_a_task_without_a_render_is_refused_not_trained_without_a_video(tmp_path, capsys):
+    """POGEMA's task has no render: BenchMARL skipped rendering without a word, the run
+    trained and wrote no video (rc 0). Refused by the run and the check alike."""
+    from benchmarl_mates import check
+
+    overrides = ["experiment.render=true", "experiment.loggers=[wandb]", "+experiment.wandb_extra_kwargs.offline=true"]
+    line = ("experiment.render=true: pogema/lifelong has no render (its Task.has_render is False), so no video is "
+            "written: set experiment.render=false.")
+    with pytest.raises(ValueError) as refused:
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "pogema/lifelong", *overrides))
+    assert str(refused.value) == line
+    assert check.main(["task=pogema/lifelong", "experiment=ci", *overrides]) == 1
+    assert capsys.readouterr().err.strip().splitlines()[-1] == f"[check] problem: {line}"
+
+
+def test_a_logger_whose_library_is_missing_is_refused_by_the_check_and_the_run(tmp_path, monkeypatch, capsys):
+    """TensorBoard without its library: the check passed and the run stopped after its set-up
+    with a traceback (``torch.utils.tensorboard could not be imported``)."""
+    from benchmarl_mates import check
+
+    installed = videos._installed
+    monkeypatch.setattr(videos, "_installed", lambda module: module != "tensorboard" and installed(module))
+    line = (r"experiment.loggers=\['tensorboard'\]: tensorboard is not installed, so BenchMARL's logger stops the run: "
+            r"pip install tensorboard, or drop it")
+    with pytest.raises(ValueError, match=line):
+        experiment_from_overrides(ci_overrides(tmp_path, "mates", "vmas/navigation", "experiment.loggers=[tensorboard]"))
+    assert check.main(["task=vmas/navigation", "experiment=ci", "experiment.loggers=[tensorboard]"]) == 1
+    assert re.search(line, capsys.readouterr().err.strip().splitlines()[-1])

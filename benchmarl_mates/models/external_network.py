@@ -46,7 +46,8 @@ def load_module(source: str, setting: str) -> nn.Module:
     path = Path(source).expanduser()
     if ":" not in source or path.suffix in (".pt", ".pth", ".ts") or path.exists():
         if not path.is_file():
-            raise ExternalNetworkError(f"{setting}={source}: no such file; give a TorchScript file (torch.jit.save) "
+            what = "a folder, not a file" if path.is_dir() else "no such file"
+            raise ExternalNetworkError(f"{setting}={source}: {what}; give a TorchScript file (torch.jit.save) "
                                        "or a factory as package.module:function.")
         try:
             return torch.jit.load(str(path), map_location="cpu")
