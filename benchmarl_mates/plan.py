@@ -212,6 +212,8 @@ def plan_of(config: DictConfig, check: bool = True) -> RunPlan:
         if verdict("select", plan, _node(plan, kind))[0] is not None))
     written = dict(zip(given_options(overrides), (o.partition("=")[2] for o in overrides)))
     for option in written:
+        if option.split(".")[0] in JOB_NODES:  # the job's own (reproduce.figure, .out): fig3's and fig4's jobs of
+            continue                           # one run share it, and write the same plan
         # a group's choice (algorithm=ippo) as written; an option at the value the run composed
         plan.values[option] = written[option] if "." not in option else OmegaConf.select(config, option, default=None)
         plan.verdicts[option] = _verdict(option, plan, method)

@@ -512,3 +512,24 @@ def test_the_evaluator_and_the_inspection_train_nothing_through_any_door(method,
     if method in ("mates", "mates_nh", "adapter_only", "frozen_random"):  # an adapter to picture
         inspection.main([str(checkpoint.parent.parent), "--episodes", "2", "--out", str(tmp_path / "inspection")])
         assert (tmp_path / "inspection" / "inspection.csv").is_file()
+
+
+def test_every_job_of_one_run_writes_the_same_plan(tmp_path):
+    """fig3's and fig4's sweeps share their runs: the second job rewrote plan.json with its
+    own reproduce.* options, and the run's recorded digest then refused its evaluation. The
+    job's own options are no part of what the run reads."""
+    from omegaconf import open_dict
+
+    from benchmarl_mates.hydra_callbacks import TaskConfigCheck
+    from benchmarl_mates.plan import PLAN_FILE
+
+    written = []
+    for figure in ("fig3", "fig4"):
+        config = compose_config(["scale=ci", "algorithm=ippo", "task=vmas/navigation", "model=mates", "task.n_agents=8",
+                                 f"reproduce.figure={figure}", f"reproduce.out={tmp_path / figure}"], "reproduce")
+        with open_dict(config):
+            config.hydra.runtime.output_dir = str(tmp_path)
+        TaskConfigCheck().on_job_start(config)
+        written.append((tmp_path / PLAN_FILE).read_bytes())
+    assert written[0] == written[1]
+    assert b'"model"' in written[0] and b"reproduce." not in written[0]
