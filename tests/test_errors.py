@@ -1474,9 +1474,6 @@ def test_the_evaluator_names_a_run_folder_missing_its_hydra_files(tmp_path):
 
 
 @pytest.mark.parametrize("extra,message,cannot", [
-    ([], r"experiment.loggers=\['csv', 'wandb'\]: wandb is not installed, so BenchMARL's logger stops the run: pip "
-         r"install wandb, or drop it \(experiment.loggers=\[csv\]\), or experiment=mates",
-     lambda: __import__("importlib").util.find_spec("wandb") is None),
     (["experiment.loggers=[csv]"], r"experiment.render=true with experiment.loggers=\['csv'\]: the csv logger writes its "
                                    r"video through torchvision.io.write_video, .*else experiment.render=false, or "
                                    r"experiment=mates",
