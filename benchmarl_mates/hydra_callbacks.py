@@ -8,7 +8,6 @@ and a method under an algorithm it has no meaning for in a model's error.
 from __future__ import annotations
 
 import importlib
-import importlib.util
 from pathlib import Path
 from typing import Any
 

@@ -28,6 +28,7 @@ from benchmarl.hydra_config import (
     load_algorithm_config_from_hydra, load_experiment_config_from_hydra, load_model_config_from_hydra,
 )
 
+from benchmarl_mates.algorithms.common import model_lr
 from benchmarl_mates.algorithms.option_scope import OPTION_SCOPES, RunFacts
 from benchmarl_mates.atomic_write import write_text_atomically
 from benchmarl_mates.algorithms.pegmarl import PegMarl
@@ -167,8 +168,8 @@ def read_plan(folder: str | Path, model: Optional[str] = None,
 
 
 def _rate(model_config: Any, experiment_config: Any) -> float:
-    """The model's own learning rate (this package's models have one), else the experiment's."""
-    own = getattr(model_config, "lr", None)
+    """The model's own learning rate (``algorithms.common.model_lr``), else the experiment's."""
+    own = model_lr(model_config)
     return experiment_config.lr if own is None else own
 
 

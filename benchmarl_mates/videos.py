@@ -15,7 +15,11 @@ TensorBoard writer prints one line).
 from __future__ import annotations
 
 import importlib.util
+import netrc
+import os
 from typing import Optional
+
+from benchmarl.environments import task_config_registry
 
 #: what a user installs for videos beside this package (pyproject.toml's extra)
 VIDEO_EXTRA = "pip install -c constraints.txt 'benchmarl-mates[video]'"
@@ -40,8 +44,6 @@ def render_problem(task_name: str, task_config: dict) -> Optional[str]:
     """Why ``experiment.render=true`` writes no video on this task (its BenchMARL task says it
     has no render, ``Task.has_render``, and BenchMARL then skips rendering without a word);
     ``None`` where it renders, or where the task asks its environment (not known before one is built)."""
-    from benchmarl.environments import task_config_registry
-
     task = task_config_registry.get(task_name)
     if task is None:
         return None
@@ -56,9 +58,6 @@ def wandb_login_problem(offline: bool) -> Optional[str]:
     """Why BenchMARL's wandb logger would stop at its start (online, with no login to use:
     no ``WANDB_API_KEY``, no ``~/.netrc`` entry for api.wandb.ai, ``WANDB_MODE`` not offline),
     with the fix; ``None`` where it can log (offline, or a login is there)."""
-    import netrc
-    import os
-
     if offline or os.environ.get("WANDB_MODE") in ("offline", "disabled", "dryrun") or os.environ.get("WANDB_API_KEY"):
         return None
     try:
